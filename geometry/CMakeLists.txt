@@ -1,0 +1,55 @@
+# geometry/: meshes, distance fields, rigid poses and motion profiles. Knows nothing of granules.
+# Heavy headers stay in their own targets: CGAL in tiledem_meshcheck (mesh_check*.cpp), OpenVDB in
+# tiledem_sdf (distance_field*.cpp). Public headers include neither.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+# TBB's own config first: OpenVDB's Find module would otherwise define TBB::tbb half-way.
+find_package(TBB CONFIG REQUIRED)
+find_package(assimp REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(OpenVDB REQUIRED)
+find_library(MUPARSER_LIB muparser REQUIRED)
+find_library(LOG4CPLUS_LIB log4cplus REQUIRED)
+
+file(GLOB GEOM_ALL CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+file(GLOB GEOM_CGAL CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mesh_check*.cpp)
+file(GLOB GEOM_VDB CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/distance_field*.cpp)
+file(GLOB GEOM_TOOLS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tool_*.cpp)
+set(GEOM_CORE ${GEOM_ALL})
+foreach(f IN LISTS GEOM_CGAL GEOM_VDB GEOM_TOOLS)
+  list(REMOVE_ITEM GEOM_CORE ${f})
+endforeach()
+
+if(GEOM_CORE)
+  add_library(tiledem_geometry STATIC ${GEOM_CORE})
+  target_include_directories(tiledem_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(tiledem_geometry PUBLIC Eigen3::Eigen PRIVATE assimp::assimp ${MUPARSER_LIB})
+else()
+  add_library(tiledem_geometry INTERFACE)
+  target_include_directories(tiledem_geometry INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(tiledem_geometry INTERFACE Eigen3::Eigen)
+endif()
+
+if(GEOM_CGAL)
+  add_library(tiledem_meshcheck STATIC ${GEOM_CGAL})
+  target_link_libraries(tiledem_meshcheck PUBLIC tiledem_geometry PRIVATE CGAL::CGAL)
+else()
+  add_library(tiledem_meshcheck INTERFACE)
+  target_link_libraries(tiledem_meshcheck INTERFACE tiledem_geometry)
+endif()
+
+if(GEOM_VDB)
+  add_library(tiledem_sdf STATIC ${GEOM_VDB})
+  target_compile_definitions(tiledem_sdf PRIVATE OPENVDB_USE_LOG4CPLUS)
+  target_link_libraries(tiledem_sdf PUBLIC tiledem_geometry PRIVATE OpenVDB::openvdb TBB::tbb ${LOG4CPLUS_LIB})
+else()
+  add_library(tiledem_sdf INTERFACE)
+  target_link_libraries(tiledem_sdf INTERFACE tiledem_geometry)
+endif()
+
+# Stand-alone tools: geometry/tool_NAME.cpp -> executable tiledem-NAME
+foreach(f IN LISTS GEOM_TOOLS)
+  get_filename_component(n ${f} NAME_WE)
+  string(REPLACE "tool_" "tiledem-" exe ${n})
+  add_executable(${exe} ${f})
+  target_link_libraries(${exe} PRIVATE tiledem_geometry tiledem_meshcheck)
+endforeach()

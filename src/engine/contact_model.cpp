@@ -1,0 +1,142 @@
+#include "contact_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace tiledem {
+
+double ContactModel::restitution_to_zeta(double e) {
+  // Damping ratio of a linear spring-dashpot with restitution e (e.g. Schäfer et al. 1996):
+  // e = exp(-zeta pi / sqrt(1 - zeta^2))  <=>  zeta = -ln e / sqrt(pi^2 + ln^2 e).
+  double l = std::log(e);
+  return -l / std::sqrt(M_PI * M_PI + l * l);
+}
+
+void ContactModel::validate(const ContactLawConfig& law) {
+  if (law.rolling != RollingLaw::none && law.tangential == TangentialLaw::none)
+    throw ConfigError(
+        "contact: rolling resistance needs a tangential model (tangential: none cannot be combined with "
+        "rolling: epsd/cdt): without tangential friction a granule slides instead of rolling");
+}
+
+PairCoeffs ContactModel::resolve(const PairConfig& p, const MaterialConfig& a, const MaterialConfig& b,
+                                 const std::string& where) {
+  auto bad = [&](const std::string& what) { throw ConfigError(where + ": " + what); };
+  PairCoeffs c;
+  if (!(p.kn_n_m > 0)) bad("stiffness_N_m must be > 0 (got " + std::to_string(p.kn_n_m) + ")");
+  c.kn = p.kn_n_m;
+  if (!(p.kt_over_kn >= 0)) bad("kt_over_kn must be >= 0");
+  c.kt_over_kn = p.kt_over_kn;
+  if (p.restitution && p.damping_ns_m) bad("give either restitution or damping_Ns_m, not both");
+  if (p.restitution) {
+    double e = *p.restitution;
+    if (!(e > 0 && e <= 1)) bad("restitution must be in (0, 1] (got " + std::to_string(e) + ")");
+    c.zeta = restitution_to_zeta(e);
+  } else if (p.damping_ns_m) {
+    if (!(*p.damping_ns_m >= 0)) bad("damping_Ns_m must be >= 0");
+    c.eta_n = *p.damping_ns_m;
+  }
+  if (!(p.friction >= 0)) bad("friction must be >= 0");
+  c.mu = p.friction;
+  if (!(p.rolling_friction >= 0)) bad("rolling_friction must be >= 0");
+  c.mu_r = p.rolling_friction;
+  if (!(p.rolling_damping_ratio >= 0)) bad("rolling_damping_ratio must be >= 0");
+  c.zeta_r = p.rolling_damping_ratio;
+  if (!(p.cohesion_energy_j_m3 >= 0)) bad("cohesion_energy_J_m3 must be >= 0");
+  c.kc = p.cohesion_energy_j_m3;
+  // Hertz effective modulus: 1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b (a wall of E = 0 is rigid)
+  double inv = 0;
+  if (a.youngs_modulus_pa > 0) inv += (1 - a.poisson_ratio * a.poisson_ratio) / a.youngs_modulus_pa;
+  if (b.youngs_modulus_pa > 0) inv += (1 - b.poisson_ratio * b.poisson_ratio) / b.youngs_modulus_pa;
+  c.e_star = inv > 0 ? 1.0 / inv : 0.0;
+  return c;
+}
+
+int ContactModel::add_material(const std::string& name, double density) {
+  int old = nmat_;
+  std::vector<PairCoeffs> t((old + 1) * (old + 1));
+  std::vector<char> d((old + 1) * (old + 1), 0);
+  for (int i = 0; i < old; ++i)
+    for (int j = 0; j < old; ++j) {
+      t[i * (old + 1) + j] = table_[i * old + j];
+      d[i * (old + 1) + j] = defined_[i * old + j];
+    }
+  table_.swap(t);
+  defined_.swap(d);
+  names_.push_back(name);
+  density_.push_back(density);
+  nmat_ = old + 1;
+  return old;
+}
+
+void ContactModel::set_pair(int a, int b, const PairCoeffs& c) {
+  table_[a * nmat_ + b] = c;
+  table_[b * nmat_ + a] = c;
+  defined_[a * nmat_ + b] = defined_[b * nmat_ + a] = 1;
+}
+
+ContactModel ContactModel::single(const ContactLawConfig& law, const PairCoeffs& c, double density) {
+  validate(law);
+  ContactModel m;
+  m.law_ = law;
+  m.history_ = 0;
+  dispatch_contact_law(law, [&](auto k) { m.history_ = decltype(k)::history; });
+  m.add_material("granule", density);
+  m.set_pair(0, 0, c);
+  return m;
+}
+
+ContactModel::ContactModel(const CaseConfig& cfg) : law_(cfg.law) {
+  validate(law_);
+  dispatch_contact_law(law_, [&](auto k) { history_ = decltype(k)::history; });
+  for (const auto& m : cfg.materials) {
+    if (material_index(m.name) >= 0) throw ConfigError(cfg.file + ": material '" + m.name + "' defined twice");
+    add_material(m.name, m.density_kg_m3);
+  }
+  for (std::size_t k = 0; k < cfg.pairs.size(); ++k) {
+    const auto& p = cfg.pairs[k];
+    std::string where = cfg.file + ": pairs[" + std::to_string(k) + "] (" + p.a + ", " + p.b + ")";
+    int a = material_index(p.a), b = material_index(p.b);
+    if (a < 0) throw ConfigError(where + ": unknown material '" + p.a + "'");
+    if (b < 0) throw ConfigError(where + ": unknown material '" + p.b + "'");
+    PairCoeffs c = resolve(p, cfg.materials[a], cfg.materials[b], where);
+    if (law_.normal == NormalLaw::hertz && !(c.e_star > 0))
+      throw ConfigError(where + ": the hertz normal law needs youngs_modulus_Pa on the materials");
+    set_pair(a, b, c);
+  }
+}
+
+int ContactModel::material_index(const std::string& name) const {
+  for (int i = 0; i < nmat_; ++i)
+    if (names_[i] == name) return i;
+  return -1;
+}
+
+double ContactModel::max_stiffness(int m, double r_min, double m_min, double impact_speed) const {
+  double kmax = 0;
+  for (int j = 0; j < nmat_; ++j) {
+    if (!has_pair(m, j)) continue;
+    const PairCoeffs& c = coeffs(m, j);
+    double k = c.kn;
+    if (law_.normal == NormalLaw::hertz) {
+      // Hertz: maximum overlap of a head-on impact at `impact_speed` (Johnson 1985, eq. 11.24),
+      // delta_max = (15 m v^2 / (16 E* sqrt(R)))^(2/5), and the tangent stiffness there.
+      double r = 0.5 * r_min, me = 0.5 * m_min;
+      double dmax = std::pow(15.0 * me * impact_speed * impact_speed / (16.0 * c.e_star * std::sqrt(r)), 0.4);
+      k = 2.0 * c.e_star * std::sqrt(r * dmax);
+    }
+    // The tangential spring acting on rolling+sliding has an effective mass 2/7 m: its frequency is
+    // sqrt(3.5 k_t / m); express it as an equivalent normal stiffness.
+    double kt_equiv = 3.5 * c.kt_over_kn * k;
+    double kr_equiv = 0;
+    if (law_.rolling == RollingLaw::epsd) {
+      // Rolling spring k_r = 2.25 k mu_r^2 R^2 on an inertia of at least (7/5) m r^2.
+      kr_equiv = 2.25 * k * c.mu_r * c.mu_r / 1.4;
+    }
+    kmax = std::max({kmax, k, kt_equiv, kr_equiv});
+  }
+  return kmax;
+}
+
+}  // namespace tiledem

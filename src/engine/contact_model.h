@@ -1,0 +1,297 @@
+// The composed granular contact law. A contact is evaluated by slots in a fixed order
+// (as in LAMMPS GRANULAR): normal -> damping -> cohesion -> tangential -> rolling.
+// Each slot is a small struct with a static `eval`, chosen once per run (ContactLawConfig); the
+// force loops are instantiated for the chosen combination, so there is no per-contact dispatch.
+// Each slot declares how many history doubles it needs and how far beyond touching it acts.
+// Walls use the very same kernel: the wall is a partner of infinite radius and mass.
+#pragma once
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <type_traits>
+#include <string>
+#include <vector>
+
+#include "config.h"
+#include "vec3.h"
+
+namespace tiledem {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Resolved parameters of one material pair (SI units).
+struct PairCoeffs {
+  double kn = 0;             // normal stiffness, N/m (linear law)
+  double kt_over_kn = 0;     // k_t / k_n (Hertz: k_t / S_n, the tangent normal stiffness)
+  double zeta = 0;           // normal damping ratio, fraction of critical (from e), or
+  double eta_n = -1;         // explicit viscous damping coefficient, N s/m (>= 0 overrides zeta)
+  double mu = 0;             // sliding friction coefficient
+  double mu_r = 0;           // rolling resistance coefficient
+  double zeta_r = 0;         // EPSD viscous rolling damping, fraction of critical
+  double kc = 0;             // SJKR cohesion energy density, J/m^3
+  double e_star = 0;         // Hertz effective modulus E*, Pa
+};
+
+// Inputs of one contact, world frame. Partner j may be a wall (r_j = infinity, inv_m_j = 0).
+struct ContactInput {
+  Vec3 n;            // unit normal, from partner j to granule i
+  double overlap;    // delta = r_i + r_j - distance (> 0 when touching), m
+  double r_i, r_j;   // radii, m (wall: infinity)
+  double r_eff;      // effective radius r_i r_j / (r_i + r_j) (wall: r_i), m
+  double m_eff;      // effective mass, kg
+  double i_roll;     // effective rolling inertia (Ai et al. 2011, eq. 14), kg m^2
+  Vec3 vrel;         // velocity of i's surface relative to j's surface at the contact point, m/s
+  Vec3 wrel;         // angular velocity of i relative to j, rad/s
+  double dt;         // time step, s
+};
+
+// Result: force on i (j gets -force), torques about each centre, N and N m. For a wall partner
+// torque_j is the rolling torque on the wall only (its lever-arm torque depends on the wall origin).
+struct ContactOutput {
+  Vec3 force;
+  Vec3 torque_i, torque_j;
+};
+
+// ---- Slots ---------------------------------------------------------------------------------------
+// Each normal slot gives the elastic force and the tangent stiffness used by damping, tangential and
+// rolling slots (for the linear law both are k_n).
+struct NormalLinear {
+  static constexpr const char* name = "linear";
+  // Hooke: F = k_n delta.
+  static inline void eval(const PairCoeffs& c, const ContactInput& in, double& fel, double& k) {
+    k = c.kn;
+    fel = c.kn * in.overlap;
+  }
+};
+struct NormalHertz {
+  static constexpr const char* name = "hertz";
+  // Hertz: F = 4/3 E* sqrt(R) delta^(3/2); tangent stiffness S_n = 2 E* sqrt(R delta)
+  // (Johnson, Contact Mechanics, 1985, eq. 4.23; LIGGGHTS model hertz).
+  static inline void eval(const PairCoeffs& c, const ContactInput& in, double& fel, double& k) {
+    double a = std::sqrt(in.r_eff * in.overlap);  // contact radius, m
+    k = 2.0 * c.e_star * a;
+    fel = (2.0 / 3.0) * k * in.overlap;
+  }
+};
+
+// Viscous normal damping, F_d = -eta v_n. From restitution e: zeta = -ln e / sqrt(pi^2 + ln^2 e),
+// eta = 2 zeta sqrt(m_eff k) for the linear spring (exact restitution of the linear spring-dashpot);
+// for Hertz eta = 2 sqrt(5/6) zeta sqrt(m_eff S_n) (Tsuji et al. 1992 as written in LIGGGHTS).
+template <class Normal>
+struct DampingViscous {
+  static inline double eval(const PairCoeffs& c, const ContactInput& in, double k, double vn) {
+    double eta = c.eta_n;
+    if (eta < 0) {
+      constexpr double f = std::is_same<Normal, NormalHertz>::value ? 1.8257418583505538 : 2.0;  // 2 sqrt(5/6)
+      eta = f * c.zeta * std::sqrt(in.m_eff * k);
+    }
+    return -eta * vn;
+  }
+};
+
+struct CohesionNone {
+  static constexpr const char* name = "none";
+  static constexpr double range = 0.0;
+  static inline double eval(const PairCoeffs&, const ContactInput&) { return 0.0; }
+};
+// Simplified JKR (LIGGGHTS cohesion sjkr): attractive F = -k_c A, A the area of the overlap lens
+// (sphere-sphere: exact lens circle; sphere-plane: pi (2 r delta - delta^2)). Acts only in contact.
+struct CohesionSJKR {
+  static constexpr const char* name = "sjkr";
+  static constexpr double range = 0.0;
+  static inline double eval(const PairCoeffs& c, const ContactInput& in) {
+    double a2;
+    if (std::isinf(in.r_j)) {
+      a2 = in.overlap * (2.0 * in.r_i - in.overlap);
+    } else {
+      double d = in.r_i + in.r_j - in.overlap;
+      a2 = -(d - in.r_i - in.r_j) * (d + in.r_i - in.r_j) * (d - in.r_i + in.r_j) * (d + in.r_i + in.r_j) /
+           (4.0 * d * d);
+    }
+    return -c.kc * M_PI * (a2 > 0 ? a2 : 0.0);
+  }
+};
+
+struct TangentialNone {
+  static constexpr const char* name = "none";
+  static constexpr int history = 0;
+  static inline Vec3 eval(const PairCoeffs&, const ContactInput&, double, double, double*) { return {}; }
+};
+// Linear tangential spring with Coulomb cap (Cundall & Strack 1979; LAMMPS hooke/history).
+// History xi (3 doubles): the spring elongation, rotated into the current tangent plane each step
+// keeping its length; on sliding it is reset to the length that gives the Coulomb force.
+struct TangentialSpringCoulomb {
+  static constexpr const char* name = "spring_coulomb";
+  static constexpr int history = 3;
+  static inline Vec3 eval(const PairCoeffs& c, const ContactInput& in, double k, double fn_abs, double* h) {
+    Vec3 xi{h[0], h[1], h[2]};
+    // Rotate the spring into the tangent plane, keeping its length
+    double xi2 = norm2(xi);
+    if (xi2 > 0) {
+      xi -= dot(xi, in.n) * in.n;
+      double p2 = norm2(xi);
+      if (p2 > 0) xi *= std::sqrt(xi2 / p2);
+    }
+    // Advance with the tangential sliding velocity
+    Vec3 vt = in.vrel - dot(in.vrel, in.n) * in.n;
+    xi += vt * in.dt;
+    double kt = c.kt_over_kn * k;
+    Vec3 ft = -kt * xi;
+    // Coulomb cap: slide, and keep the spring at the sliding force
+    double ft2 = norm2(ft), fmax = c.mu * fn_abs;
+    if (ft2 > fmax * fmax) {
+      double s = fmax / std::sqrt(ft2);
+      ft *= s;
+      xi *= s;
+    }
+    h[0] = xi.x; h[1] = xi.y; h[2] = xi.z;
+    return ft;
+  }
+};
+
+struct RollingNone {
+  static constexpr const char* name = "none";
+  static constexpr int history = 0;
+  static inline Vec3 eval(const PairCoeffs&, const ContactInput&, double, double, double*) { return {}; }
+};
+// Elastic-plastic spring-dashpot rolling resistance, Ai et al., Powder Technol. 206 (2011) 269, model
+// type C (EPSD): spring torque M_k -= k_r dtheta_r with k_r = 2.25 k_n mu_r^2 R^2 (eq. 13), capped at
+// M_max = mu_r R |F_n| (eq. 10); viscous part -C_r w_r with C_r = 2 zeta_r sqrt(I_r k_r) (eq. 15)
+// only while the spring is below the cap (f = 0 in eq. 16). History: M_k (3 doubles), in the tangent
+// plane. Returns the torque on i (j gets the opposite).
+struct RollingEPSD {
+  static constexpr const char* name = "epsd";
+  static constexpr int history = 3;
+  static inline Vec3 eval(const PairCoeffs& c, const ContactInput& in, double k, double fn_el, double* h) {
+    Vec3 m{h[0], h[1], h[2]};
+    double m2 = norm2(m);
+    if (m2 > 0) {
+      m -= dot(m, in.n) * in.n;
+      double p2 = norm2(m);
+      if (p2 > 0) m *= std::sqrt(m2 / p2);
+    }
+    Vec3 wr = in.wrel - dot(in.wrel, in.n) * in.n;  // rolling part (twisting excluded)
+    double kr = 2.25 * k * c.mu_r * c.mu_r * in.r_eff * in.r_eff;
+    m -= kr * in.dt * wr;
+    double mmax = c.mu_r * in.r_eff * std::fabs(fn_el);
+    double mk2 = norm2(m);
+    Vec3 out;
+    if (mk2 > mmax * mmax) {
+      m *= mmax / std::sqrt(mk2);
+      out = m;
+    } else {
+      out = m - (2.0 * c.zeta_r * std::sqrt(in.i_roll * kr)) * wr;
+    }
+    h[0] = m.x; h[1] = m.y; h[2] = m.z;
+    return out;
+  }
+};
+// Constant directional torque (CDT, Ai et al. 2011 model type A): M = -mu_r R |F_n| w_r / |w_r|.
+// No history; chatters at rest, which is why EPSD is the default.
+struct RollingCDT {
+  static constexpr const char* name = "cdt";
+  static constexpr int history = 0;
+  static inline Vec3 eval(const PairCoeffs& c, const ContactInput& in, double, double fn_el, double*) {
+    Vec3 wr = in.wrel - dot(in.wrel, in.n) * in.n;
+    double w = norm(wr);
+    if (w < 1e-12) return {};
+    return wr * (-c.mu_r * in.r_eff * std::fabs(fn_el) / w);
+  }
+};
+
+// ---- Composition ---------------------------------------------------------------------------------
+template <class Normal, class Tangential, class Rolling, class Cohesion>
+struct ContactKernel {
+  static constexpr int history = Tangential::history + Rolling::history;
+  static constexpr double range = Cohesion::range;
+  static constexpr bool needs_roll_inertia = std::is_same<Rolling, RollingEPSD>::value;
+  // Evaluate one touching contact (in.overlap > 0). `h` points to history doubles.
+  static inline void eval(const PairCoeffs& c, const ContactInput& in, double* h, ContactOutput& out) {
+    // Normal and damping
+    double fel, k;
+    Normal::eval(c, in, fel, k);
+    double vn = dot(in.vrel, in.n);
+    double fn = fel + DampingViscous<Normal>::eval(c, in, k, vn);
+    double fc = Cohesion::eval(c, in);
+    // Tangential (Coulomb limit on the repulsive normal force incl. damping, as LAMMPS)
+    Vec3 ft = Tangential::eval(c, in, k, std::fabs(fn), h);
+    // Rolling (limit on the elastic normal force)
+    Vec3 mr = Rolling::eval(c, in, k, fel, h + Tangential::history);
+    // Assemble: force on i; torques from the tangential force at the contact point and rolling
+    Vec3 nxft = cross(in.n, ft);
+    out.force = (fn + fc) * in.n + ft;
+    out.torque_i = -in.r_i * nxft + mr;
+    out.torque_j = std::isinf(in.r_j) ? -mr : -in.r_j * nxft - mr;  // wall: rolling torque only
+  }
+};
+
+// Call f(ContactKernel<...>{}) for the law chosen at run time.
+template <class F>
+void dispatch_contact_law(const ContactLawConfig& law, F&& f);
+
+// Material-pair coefficient table and the law; validates combinations at start-up.
+class ContactModel {
+ public:
+  ContactModel() = default;
+  // Build from the case: materials, pairs (by material name), law. Throws ConfigError with a clear
+  // message for a bad combination or a missing pair. `granule_materials` are those used by granules.
+  ContactModel(const CaseConfig& cfg);
+  const ContactLawConfig& law() const { return law_; }
+  int history_size() const { return history_; }
+  double range() const { return 0.0; }
+  int material_count() const { return nmat_; }
+  int material_index(const std::string& name) const;  // -1 if unknown
+  const std::string& material_name(int i) const { return names_[i]; }
+  double density(int m) const { return density_[m]; }
+  const PairCoeffs& coeffs(int mi, int mj) const { return table_[mi * nmat_ + mj]; }
+  bool has_pair(int mi, int mj) const { return defined_[mi * nmat_ + mj]; }
+  // Largest stiffness of any defined pair involving material m (N/m; Hertz: at `impact_speed`).
+  double max_stiffness(int m, double r_min, double m_min, double impact_speed) const;
+
+  // Direct construction for tests: one material, one pair.
+  static ContactModel single(const ContactLawConfig& law, const PairCoeffs& c, double density);
+  // Set the pair of materials (a, b) directly (tests, bench).
+  void set_pair(int a, int b, const PairCoeffs& c);
+  int add_material(const std::string& name, double density);
+
+  static PairCoeffs resolve(const PairConfig& p, const MaterialConfig& a, const MaterialConfig& b,
+                            const std::string& where);
+  static void validate(const ContactLawConfig& law);
+  static double restitution_to_zeta(double e);
+
+ private:
+  ContactLawConfig law_;
+  int history_ = 0;
+  int nmat_ = 0;
+  std::vector<std::string> names_;
+  std::vector<double> density_;
+  std::vector<PairCoeffs> table_;
+  std::vector<char> defined_;
+};
+
+template <class F>
+void dispatch_contact_law(const ContactLawConfig& law, F&& f) {
+  auto with_cohesion = [&](auto n, auto t, auto r) {
+    using N = decltype(n); using T = decltype(t); using R = decltype(r);
+    if (law.cohesion == CohesionLaw::sjkr) f(ContactKernel<N, T, R, CohesionSJKR>{});
+    else f(ContactKernel<N, T, R, CohesionNone>{});
+  };
+  auto with_rolling = [&](auto n, auto t) {
+    switch (law.rolling) {
+      case RollingLaw::none: with_cohesion(n, t, RollingNone{}); break;
+      case RollingLaw::epsd: with_cohesion(n, t, RollingEPSD{}); break;
+      case RollingLaw::cdt: with_cohesion(n, t, RollingCDT{}); break;
+    }
+  };
+  auto with_tangential = [&](auto n) {
+    if (law.tangential == TangentialLaw::spring_coulomb) with_rolling(n, TangentialSpringCoulomb{});
+    else with_rolling(n, TangentialNone{});
+  };
+  if (law.normal == NormalLaw::hertz) with_tangential(NormalHertz{});
+  else with_tangential(NormalLinear{});
+}
+
+}  // namespace tiledem

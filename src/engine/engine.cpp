@@ -1,0 +1,483 @@
+#include "engine.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include <omp.h>
+
+namespace tiledem {
+
+namespace {
+
+std::string fmt(const char* f, double a) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, a);
+  return b;
+}
+std::string vec_str(const Vec3& v) {
+  char b[128];
+  std::snprintf(b, sizeof b, "(%.6g, %.6g, %.6g)", v.x, v.y, v.z);
+  return b;
+}
+
+// Rotation angle of q, rad.
+double quat_angle(const Quat& q) {
+  double s = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z);
+  return 2.0 * std::atan2(s, std::fabs(q.w));
+}
+
+}  // namespace
+
+Engine::Engine(ContactModel model, const EngineSettings& s) : model_(std::move(model)), s_(s) {
+  if (!(s_.skin > 0)) throw ConfigError("neighbour skin must be > 0 m");
+}
+
+int Engine::add_wall(std::unique_ptr<Wall> w) {
+  if (w->material < 0 || w->material >= model_.material_count())
+    throw ConfigError("wall '" + w->name + "': unknown material index");
+  w->set_time(time_);
+  walls_.push_back(std::move(w));
+  dirty_ = true;
+  return (int)walls_.size() - 1;
+}
+
+std::size_t Engine::add_granule(const Vec3& x, double r, int mat, int cls) {
+  static_assert(sizeof(std::int64_t) == 8, "");
+  std::int64_t tag = next_id_++;
+  std::size_t i = p_.add(x, r, model_.density(mat), mat, cls, tag);
+  // Start with the gravity force so that the first half kick is right for a free granule
+  p_.f[i] = s_.gravity * p_.mass(i);
+  dirty_ = true;
+  return i;
+}
+
+// ---- Time step ---------------------------------------------------------------------------------
+
+TimeStepInfo Engine::time_step_info(const ContactModel& m, double r_min, double m_min, double impact_speed) {
+  TimeStepInfo info;
+  double zeta_max = 0;
+  for (int a = 0; a < m.material_count(); ++a) {
+    info.k_max = std::max(info.k_max, m.max_stiffness(a, r_min, m_min, impact_speed));
+    for (int b = 0; b < m.material_count(); ++b)
+      if (m.has_pair(a, b)) zeta_max = std::max(zeta_max, m.coeffs(a, b).zeta);
+  }
+  info.m_eff_min = 0.5 * m_min;
+  if (info.k_max <= 0) return info;
+  double w = std::sqrt(info.k_max / info.m_eff_min);
+  info.contact_time = M_PI / w;
+  // Velocity Verlet on a damped oscillator is stable for omega dt < 2 (sqrt(1 + zeta^2) - zeta).
+  double z = std::min(zeta_max, 1.0);
+  info.stable_limit = 2.0 / w * (std::sqrt(1 + z * z) - z);
+  return info;
+}
+
+TimeStepInfo Engine::time_step_info() const {
+  double rmin = std::numeric_limits<double>::max(), mmin = std::numeric_limits<double>::max();
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    rmin = std::min(rmin, p_.radius[i]);
+    if (p_.inv_mass[i] > 0) mmin = std::min(mmin, 1.0 / p_.inv_mass[i]);
+  }
+  if (p_.size() == 0) return {};
+  return time_step_info(model_, rmin, mmin, impact_speed_);
+}
+
+void Engine::set_time_step(double dt) {
+  if (!(dt > 0)) throw ConfigError("time step must be > 0 s (got " + fmt("%g", dt) + ")");
+  TimeStepInfo info = time_step_info();
+  if (info.stable_limit > 0 && dt > info.stable_limit)
+    throw ConfigError("time step dt = " + fmt("%.4g", dt) + " s is above the stability limit " +
+                      fmt("%.4g", info.stable_limit) + " s of the stiffest contact (k = " +
+                      fmt("%.4g", info.k_max) + " N/m, m_eff = " + fmt("%.4g", info.m_eff_min) +
+                      " kg); the contact time is " + fmt("%.4g", info.contact_time) +
+                      " s: use dt <= t_c / 20 = " + fmt("%.4g", info.contact_time / 20) + " s");
+  s_.dt = dt;
+}
+
+// ---- Stepping ----------------------------------------------------------------------------------
+
+void Engine::run(std::int64_t n) {
+  for (std::int64_t k = 0; k < n; ++k) step();
+}
+
+void Engine::step() {
+  if (!(s_.dt > 0)) throw ConfigError("no time step set");
+  double t0 = omp_get_wtime();
+  double max_d2 = 0;
+  integrate_first(max_d2);
+  time_ += s_.dt;
+  ++steps_;
+  for (auto& w : walls_) w->set_time(time_);
+  double t1 = omp_get_wtime();
+  timers_.integrate += t1 - t0;
+  // Rebuild on the displacement criterion: granule pairs need 2 d_max < skin, granule-wall pairs
+  // d_max + d_wall < skin. NaN positions fail the comparison and trigger the blow-up check.
+  double d = std::sqrt(max_d2);
+  if (dirty_ || !(d <= 0.5 * s_.skin) || !(d + wall_displacement() <= s_.skin)) rebuild();
+  double t2 = omp_get_wtime();
+  timers_.neighbour += t2 - t1;
+  pair_forces();
+  double t3 = omp_get_wtime();
+  timers_.pair += t3 - t2;
+  wall_forces_and_kick();
+  timers_.wall += omp_get_wtime() - t3;
+}
+
+void Engine::integrate_first(double& max_d2) {
+  const std::int64_t n = (std::int64_t)p_.size();
+  const double dt = s_.dt, hdt = 0.5 * s_.dt;
+  const Vec3 g = s_.gravity;
+  Vec3* x = p_.x.data(); Vec3* v = p_.v.data(); Vec3* w = p_.w.data();
+  Vec3* f = p_.f.data(); Vec3* t = p_.t.data();
+  const double* im = p_.inv_mass.data(); const double* ii = p_.inv_inertia.data();
+  std::int32_t* z = p_.coordination.data();
+  const F3* xb = x_build_.data();
+  const bool have_build = x_build_.size() == p_.size();
+  double m2 = 0;
+#pragma omp parallel for schedule(static) reduction(max : m2)
+  for (std::int64_t i = 0; i < n; ++i) {
+    // Half kick and drift (velocity Verlet)
+    v[i] += (hdt * im[i]) * f[i];
+    w[i] += (hdt * ii[i]) * t[i];
+    x[i] += dt * v[i];
+    // Reset forces to gravity for the coming force pass
+    f[i] = im[i] > 0 ? g / im[i] : Vec3{};
+    t[i] = Vec3{};
+    z[i] = 0;
+    if (have_build) {
+      double dx = x[i].x - xb[i].x, dy = x[i].y - xb[i].y, dz = x[i].z - xb[i].z;
+      double d2 = dx * dx + dy * dy + dz * dz;
+      if (!(d2 <= 1e300)) d2 = std::numeric_limits<double>::infinity();
+      m2 = std::max(m2, d2);
+    }
+  }
+  max_d2 = m2;
+}
+
+double Engine::wall_displacement() const {
+  double lever = norm(s_.domain_hi - s_.domain_lo);
+  double d = 0;
+  for (std::size_t k = 0; k < walls_.size() && k < wall_build_.size(); ++k) {
+    const RigidState& a = walls_[k]->state();
+    const RigidState& b = wall_build_[k];
+    double dw = norm(a.position - b.position) + quat_angle(a.orientation * b.orientation.conjugate()) * lever;
+    d = std::max(d, dw);
+  }
+  return d;
+}
+
+void Engine::check_blowup() {
+  const double dt = s_.dt;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const Vec3& x = p_.x[i];
+    const Vec3& v = p_.v[i];
+    bool finite = std::isfinite(x.x) && std::isfinite(x.y) && std::isfinite(x.z) && std::isfinite(v.x) &&
+                  std::isfinite(v.y) && std::isfinite(v.z);
+    double step_travel = norm(v) * dt;
+    if (finite && step_travel <= 0.5 * p_.radius[i]) continue;
+    TimeStepInfo info = time_step_info();
+    std::ostringstream m;
+    m << "the run is unstable at t = " << time_ << " s (step " << steps_ << "): granule id " << p_.id[i]
+      << " (radius " << p_.radius[i] << " m) at " << vec_str(x) << " m has velocity " << vec_str(v) << " m/s";
+    if (finite) m << ", " << step_travel << " m per step, more than half its radius";
+    else m << " (not a number)";
+    m << ". Likely cause: the time step dt = " << dt << " s is too large for the contact stiffness (contact time "
+      << info.contact_time << " s, k_max = " << info.k_max << " N/m; keep dt <= t_c / 20 = "
+      << info.contact_time / 20 << " s), or a wall moves too fast into the bed.";
+    throw BlowUpError(m.str());
+  }
+}
+
+void Engine::rebuild() {
+  check_blowup();
+  // Remove granules that left the domain
+  std::vector<char> out(p_.size(), 0);
+  std::size_t nout = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const Vec3& x = p_.x[i];
+    bool inside = x.x >= s_.domain_lo.x && x.x <= s_.domain_hi.x && x.y >= s_.domain_lo.y &&
+                  x.y <= s_.domain_hi.y && x.z >= s_.domain_lo.z && x.z <= s_.domain_hi.z;
+    if (!inside) out[i] = 1, ++nout;
+  }
+  if (nout) {
+    remove_granules(out);
+    removed_ += (std::int64_t)nout;
+  }
+  // Sort and build the list; carry the granule-wall history through the permutation
+  std::vector<std::int32_t> perm;
+  nl_.build(p_, s_.skin + model_.range(), model_.history_size(), perm);
+  std::vector<std::int64_t> old_to_new(perm.size());
+  for (std::size_t k = 0; k < perm.size(); ++k) old_to_new[perm[k]] = (std::int64_t)k;
+  remap_wall_contacts(old_to_new);
+  x_build_.resize(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) x_build_[i] = {(float)p_.x[i].x, (float)p_.x[i].y, (float)p_.x[i].z};
+  wall_build_.clear();
+  for (auto& w : walls_) wall_build_.push_back(w->state());
+  update_wall_candidates();
+  dirty_ = false;
+}
+
+std::size_t Engine::remove_granules(const std::vector<char>& flag) {
+  std::size_t count = 0;
+  for (char c : flag) count += c != 0;
+  if (count == 0) return 0;
+  std::vector<std::int64_t> map = p_.remove_flagged(flag);
+  nl_.remap(map);
+  remap_wall_contacts(map);
+  dirty_ = true;
+  return count;
+}
+
+void Engine::remap_wall_contacts(const std::vector<std::int64_t>& map) {
+  // Flatten, map to new indices, sort by (granule, wall), redistribute by chunk
+  const int H = model_.history_size();
+  struct Rec { std::int32_t g, w; std::size_t c, k; };
+  std::vector<Rec> recs;
+  for (std::size_t c = 0; c < wc_prev_.size(); ++c)
+    for (std::size_t k = 0; k < wc_prev_[c].granule.size(); ++k) {
+      std::int64_t g = map[wc_prev_[c].granule[k]];
+      if (g >= 0) recs.push_back({(std::int32_t)g, wc_prev_[c].wall[k], c, k});
+    }
+  std::sort(recs.begin(), recs.end(), [](const Rec& a, const Rec& b) { return a.g != b.g ? a.g < b.g : a.w < b.w; });
+  std::size_t nchunk = (p_.size() + kChunk - 1) / kChunk;
+  std::vector<WallContacts> next(nchunk);
+  for (const Rec& r : recs) {
+    WallContacts& d = next[r.g / kChunk];
+    d.granule.push_back(r.g);
+    d.wall.push_back(r.w);
+    const double* h = &wc_prev_[r.c].hist[r.k * H];
+    d.hist.insert(d.hist.end(), h, h + H);
+  }
+  wc_prev_.swap(next);
+  wc_cur_.resize(nchunk);
+}
+
+void Engine::update_wall_candidates() {
+  const std::int64_t n = (std::int64_t)p_.size();
+  const double range = s_.skin + model_.range();
+  const int nw = (int)walls_.size();
+  wall_row_.assign(n + 1, 0);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    SurfacePoint sp;
+    int c = 0;
+    for (int w = 0; w < nw; ++w) c += walls_[w]->query(p_.x[i], p_.radius[i], range, sp) ? 1 : 0;
+    wall_row_[i + 1] = c;
+  }
+  for (std::int64_t i = 0; i < n; ++i) wall_row_[i + 1] += wall_row_[i];
+  wall_cand_.resize(wall_row_[n]);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    SurfacePoint sp;
+    std::int32_t k = wall_row_[i];
+    for (int w = 0; w < nw; ++w)
+      if (walls_[w]->query(p_.x[i], p_.radius[i], range, sp)) wall_cand_[k++] = w;
+  }
+}
+
+// ---- Forces ------------------------------------------------------------------------------------
+
+void Engine::pair_forces() {
+  dispatch_contact_law(model_.law(), [&](auto k) { this->pair_forces_t<decltype(k)>(); });
+}
+
+void Engine::wall_forces_and_kick() {
+  dispatch_contact_law(model_.law(), [&](auto k) { this->wall_forces_t<decltype(k)>(); });
+}
+
+template <class K>
+void Engine::pair_forces_t() {
+  constexpr int H = K::history;
+  const Vec3* X = p_.x.data(); const Vec3* V = p_.v.data(); const Vec3* W = p_.w.data();
+  Vec3* F = p_.f.data(); Vec3* T = p_.t.data();
+  const double* R = p_.radius.data(); const double* IM = p_.inv_mass.data();
+  const std::int32_t* M = p_.material.data();
+  std::int32_t* Z = p_.coordination.data();
+  const std::int32_t* row = nl_.row.data(); const std::int32_t* nbr = nl_.nbr.data();
+  double* hist = nl_.hist.data();
+  const std::int32_t* slab = nl_.slab.data();
+  const int nslab = (int)nl_.slab.size() - 1;
+  const double dt = s_.dt;
+  const bool one_material = model_.material_count() == 1;
+  const PairCoeffs c0 = one_material ? model_.coeffs(0, 0) : PairCoeffs{};
+  std::size_t touching = 0;
+#pragma omp parallel reduction(+ : touching)
+  for (int phase = 0; phase < 2; ++phase) {
+    // Even slabs, then odd slabs: concurrent slabs never share a granule (see neighbor.h)
+    const int nq = (nslab - phase + 1) / 2;
+#pragma omp for schedule(dynamic, 1)
+    for (int q = 0; q < nq; ++q) {
+      const int s = phase + 2 * q;
+      for (std::int32_t i = slab[s]; i < slab[s + 1]; ++i) {
+        const Vec3 xi = X[i], vi = V[i], wi = W[i];
+        const double ri = R[i], imi = IM[i];
+        Vec3 fi, ti;
+        int zi = 0;
+        for (std::int32_t k = row[i]; k < row[i + 1]; ++k) {
+          const std::int32_t j = nbr[k];
+          const Vec3 d = xi - X[j];
+          const double rj = R[j], rs = ri + rj;
+          const double d2 = norm2(d);
+          if (d2 >= rs * rs) {
+            // Not touching: forget the history of a contact that just ended
+            if constexpr (H > 0) {
+              double* h = hist + (std::size_t)k * H;
+              bool any = false;
+              for (int q2 = 0; q2 < H; ++q2) any |= h[q2] != 0.0;
+              if (any)
+                for (int q2 = 0; q2 < H; ++q2) h[q2] = 0.0;
+            }
+            continue;
+          }
+          const double imj = IM[j];
+          if (imi + imj == 0.0) continue;  // two fixed granules: no dynamics between them
+          const double dist = std::sqrt(d2);
+          ContactInput in;
+          in.n = d * (1.0 / dist);
+          in.overlap = rs - dist;
+          in.r_i = ri;
+          in.r_j = rj;
+          in.r_eff = ri * rj / rs;
+          in.m_eff = 1.0 / (imi + imj);
+          if constexpr (K::needs_roll_inertia)
+            in.i_roll = 1.0 / (imi / (1.4 * ri * ri) + imj / (1.4 * rj * rj));
+          else
+            in.i_roll = 0;
+          in.vrel = (vi - V[j]) - cross(ri * wi + rj * W[j], in.n);
+          in.wrel = wi - W[j];
+          in.dt = dt;
+          ContactOutput out;
+          K::eval(one_material ? c0 : model_.coeffs(M[i], M[j]), in, hist + (std::size_t)k * H, out);
+          fi += out.force;
+          ti += out.torque_i;
+          F[j] -= out.force;
+          T[j] += out.torque_j;
+          ++zi;
+          ++Z[j];
+        }
+        F[i] += fi;
+        T[i] += ti;
+        Z[i] += zi;
+        touching += zi;
+      }
+    }
+  }
+  touching_ = touching;
+}
+
+template <class K>
+void Engine::wall_forces_t() {
+  constexpr int H = K::history;
+  const std::int64_t n = (std::int64_t)p_.size();
+  const int nw = (int)walls_.size();
+  const std::int64_t nchunk = (n + kChunk - 1) / kChunk;
+  wc_cur_.resize(nchunk);
+  wc_prev_.resize(nchunk);
+  const double dt = s_.dt, hdt = 0.5 * s_.dt;
+  std::vector<int> wmat(nw);
+  for (int w = 0; w < nw; ++w) wmat[w] = walls_[w]->material;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t c = 0; c < nchunk; ++c) {
+    WallContacts& cur = wc_cur_[c];
+    const WallContacts& prev = wc_prev_[c];
+    cur.clear();
+    cur.force.assign(nw, Vec3{});
+    cur.torque.assign(nw, Vec3{});
+    std::size_t cursor = 0;
+    const std::int64_t i1 = std::min(n, (c + 1) * kChunk);
+    for (std::int64_t i = c * kChunk; i < i1; ++i) {
+      // Granule-wall contacts through the same kernel (the wall: infinite radius and mass)
+      for (std::int32_t k = wall_row_[i]; k < wall_row_[i + 1]; ++k) {
+        const int w = wall_cand_[k];
+        SurfacePoint sp;
+        if (!walls_[w]->query(p_.x[i], p_.radius[i], 0.0, sp) || !(sp.gap < 0)) continue;
+        double h[H > 0 ? H : 1] = {};
+        while (cursor < prev.granule.size() &&
+               (prev.granule[cursor] < i || (prev.granule[cursor] == i && prev.wall[cursor] < w)))
+          ++cursor;
+        if constexpr (H > 0)
+          if (cursor < prev.granule.size() && prev.granule[cursor] == i && prev.wall[cursor] == w)
+            for (int q = 0; q < H; ++q) h[q] = prev.hist[cursor * H + q];
+        const double ri = p_.radius[i], imi = p_.inv_mass[i];
+        if (!(imi > 0)) continue;  // a fixed granule does not feel walls
+        ContactInput in;
+        in.n = sp.normal;
+        in.overlap = -sp.gap;
+        in.r_i = ri;
+        in.r_j = std::numeric_limits<double>::infinity();
+        in.r_eff = ri;
+        in.m_eff = 1.0 / imi;
+        in.i_roll = 1.4 * ri * ri / imi;
+        in.vrel = p_.v[i] - cross(ri * p_.w[i], in.n) - sp.velocity;
+        in.wrel = p_.w[i] - walls_[w]->state().angular_velocity;
+        in.dt = dt;
+        ContactOutput out;
+        K::eval(model_.coeffs(p_.material[i], wmat[w]), in, h, out);
+        p_.f[i] += out.force;
+        p_.t[i] += out.torque_i;
+        cur.force[w] -= out.force;
+        cur.torque[w] += cross(sp.point - walls_[w]->state().position, -out.force) + out.torque_j;
+        if constexpr (H > 0) {
+          cur.granule.push_back((std::int32_t)i);
+          cur.wall.push_back(w);
+          cur.hist.insert(cur.hist.end(), h, h + H);
+        }
+      }
+      // Second half kick
+      p_.v[i] += (hdt * p_.inv_mass[i]) * p_.f[i];
+      p_.w[i] += (hdt * p_.inv_inertia[i]) * p_.t[i];
+    }
+  }
+  wc_cur_.swap(wc_prev_);
+  // Wall totals, summed over chunks in order (thread-count independent)
+  for (int w = 0; w < nw; ++w) {
+    Vec3 fw, tw;
+    for (std::int64_t c = 0; c < nchunk; ++c) {
+      fw += wc_prev_[c].force[w];
+      tw += wc_prev_[c].torque[w];
+    }
+    walls_[w]->force = fw;
+    walls_[w]->torque = tw;
+  }
+}
+
+// ---- Diagnostics -------------------------------------------------------------------------------
+
+double Engine::kinetic_energy() const {
+  const std::int64_t n = (std::int64_t)p_.size();
+  const std::int64_t nchunk = (n + kChunk - 1) / kChunk;
+  std::vector<double> part(nchunk, 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t c = 0; c < nchunk; ++c) {
+    double s = 0;
+    for (std::int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+      if (!(p_.inv_mass[i] > 0)) continue;
+      s += 0.5 * norm2(p_.v[i]) / p_.inv_mass[i] + 0.5 * norm2(p_.w[i]) / p_.inv_inertia[i];
+    }
+    part[c] = s;
+  }
+  double e = 0;
+  for (double s : part) e += s;
+  return e;
+}
+
+double Engine::mean_coordination() const {
+  if (p_.size() == 0) return 0;
+  std::int64_t z = 0;
+  for (auto c : p_.coordination) z += c;
+  return (double)z / (double)p_.size();
+}
+
+std::size_t Engine::memory_bytes() const {
+  std::size_t b = p_.memory_bytes() + nl_.memory_bytes() + x_build_.capacity() * sizeof(F3) +
+                  (wall_row_.capacity() + wall_cand_.capacity()) * sizeof(std::int32_t);
+  for (const auto* v : {&wc_cur_, &wc_prev_})
+    for (const auto& c : *v)
+      b += (c.granule.capacity() + c.wall.capacity()) * sizeof(std::int32_t) + c.hist.capacity() * sizeof(double) +
+           (c.force.capacity() + c.torque.capacity()) * sizeof(Vec3);
+  return b;
+}
+
+}  // namespace tiledem

@@ -1,0 +1,135 @@
+// The granular engine: granules, walls, the composed contact law, neighbour list and the
+// velocity-Verlet integrator (translation and rotation), parallel with OpenMP and independent of the
+// number of threads.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "contact_model.h"
+#include "neighbor.h"
+#include "particles.h"
+#include "wall.h"
+
+namespace tiledem {
+
+// A run that went wrong physically (NaN, runaway granule): the message says which granule, where, and
+// the likely cause.
+class BlowUpError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct EngineSettings {
+  double dt = 0;                         // time step, s (set with Engine::set_time_step)
+  double skin = 0;                       // Verlet skin, m
+  Vec3 gravity{0, 0, -9.81};             // m/s^2
+  Vec3 domain_lo{-1, -1, -1};            // granules outside [domain_lo, domain_hi] are removed, m
+  Vec3 domain_hi{1, 1, 1};
+};
+
+// Critical time of the stiffest, lightest contact and the derived limits.
+struct TimeStepInfo {
+  double contact_time = 0;   // t_c = pi sqrt(m_eff / k) for the stiffest pair and lightest granules, s
+  double stable_limit = 0;   // velocity-Verlet stability limit 2 / omega_max, s
+  double k_max = 0;          // N/m
+  double m_eff_min = 0;      // kg
+};
+
+struct EngineTimers {
+  double integrate = 0, neighbour = 0, pair = 0, wall = 0;  // s, wall-clock
+};
+
+class Engine {
+ public:
+  Engine(ContactModel model, const EngineSettings& s);
+
+  Particles& particles() { return p_; }
+  const Particles& particles() const { return p_; }
+  const ContactModel& model() const { return model_; }
+  // Add a wall; returns its index. Walls are queried with the granule-wall pair of materials.
+  int add_wall(std::unique_ptr<Wall> w);
+  std::vector<std::unique_ptr<Wall>>& walls() { return walls_; }
+  const std::vector<std::unique_ptr<Wall>>& walls() const { return walls_; }
+  // Add a granule of material `mat` (density from the material table), radius m, position m.
+  std::size_t add_granule(const Vec3& x, double r, int mat, int size_class = 0);
+  // Tell the engine granules were added, removed or moved by hand: the list is rebuilt next step.
+  void invalidate() { dirty_ = true; }
+
+  // Time step. `time_step_info` analyses the stiffest pair present; set_time_step refuses a dt above
+  // the stability limit with a message giving the limit.
+  TimeStepInfo time_step_info() const;
+  // The same for granules of radius >= r_min (m) and mass >= m_min (kg), before any are inserted.
+  // Hertz stiffness is taken at `impact_speed` (m/s).
+  static TimeStepInfo time_step_info(const ContactModel& m, double r_min, double m_min, double impact_speed);
+  void set_hertz_impact_speed(double v) { impact_speed_ = v; }
+  void set_time_step(double dt);
+  double dt() const { return s_.dt; }
+  double time() const { return time_; }
+  void set_time(double t) { time_ = t; }
+  std::int64_t steps() const { return steps_; }
+
+  // Advance n steps.
+  void run(std::int64_t n);
+  void step();
+
+  // Diagnostics (full-step velocities).
+  double kinetic_energy() const;              // translational + rotational, J
+  double mean_coordination() const;           // granule-granule contacts per granule
+  std::int64_t removed() const { return removed_; }
+  std::size_t contacts() const { return touching_; }  // touching granule pairs at the last step
+  std::size_t memory_bytes() const;
+  const EngineTimers& timers() const { return timers_; }
+  const NeighbourList& neighbours() const { return nl_; }
+  const EngineSettings& settings() const { return s_; }
+  double skin() const { return s_.skin; }
+
+  // Remove granules whose flag is set (e.g. strike-off); keeps contact histories of the rest.
+  std::size_t remove_granules(const std::vector<char>& flag);
+
+ private:
+  void rebuild();
+  void integrate_first(double& max_disp2);
+  void pair_forces();
+  void wall_forces_and_kick();
+  template <class K> void pair_forces_t();
+  template <class K> void wall_forces_t();
+  void final_kick();
+  void update_wall_candidates();
+  void check_blowup();
+  double wall_displacement() const;
+
+  ContactModel model_;
+  EngineSettings s_;
+  Particles p_;
+  std::vector<std::unique_ptr<Wall>> walls_;
+  NeighbourList nl_;
+  struct F3 { float x, y, z; };
+  std::vector<F3> x_build_;                     // positions at the last list build
+  std::vector<RigidState> wall_build_;          // wall poses at the last list build
+  std::vector<std::int32_t> wall_row_, wall_cand_;  // CSR: candidate walls of each granule
+  // Granule-wall contact history, in fixed chunks of granules (deterministic, thread-count free).
+  struct WallContacts {
+    std::vector<std::int32_t> granule;
+    std::vector<std::int32_t> wall;
+    std::vector<double> hist;
+    std::vector<Vec3> force, torque;            // per wall, this chunk's sum on the walls
+    void clear() { granule.clear(); wall.clear(); hist.clear(); }
+  };
+  std::vector<WallContacts> wc_cur_, wc_prev_;
+  void remap_wall_contacts(const std::vector<std::int64_t>& old_to_new);
+  static constexpr int kChunk = 2048;
+
+  double time_ = 0;
+  double impact_speed_ = 1.0;
+  std::int64_t next_id_ = 0;
+  std::int64_t steps_ = 0;
+  std::int64_t removed_ = 0;
+  std::size_t touching_ = 0;
+  bool dirty_ = true;
+  EngineTimers timers_;
+};
+
+}  // namespace tiledem

@@ -1,0 +1,82 @@
+#include "insertion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+#include <vector>
+
+namespace tiledem {
+
+namespace {
+// Hash grid of the granules in and around the region, for overlap checks.
+struct OverlapGrid {
+  double h;
+  Vec3 lo;
+  std::unordered_map<std::int64_t, std::vector<std::int32_t>> cells;
+  std::int64_t key(int a, int b, int c) const { return ((std::int64_t)a * 1000003 + b) * 1000033 + c; }
+  int coord(double x, int d) const { return (int)std::floor((x - lo[d]) / h); }
+  void add(const Vec3& x, std::int32_t i) { cells[key(coord(x.x, 0), coord(x.y, 1), coord(x.z, 2))].push_back(i); }
+};
+}  // namespace
+
+InsertResult insert_random(Engine& eng, const SieveSampler& sizes, const InsertRequest& req, std::mt19937_64& rng) {
+  InsertResult res;
+  Particles& p = eng.particles();
+  const double rmax = 0.5 * sizes.d_max();
+  double rbig = rmax;
+  for (double r : p.radius) rbig = std::max(rbig, r);
+  OverlapGrid g;
+  g.h = rmax + rbig;  // any overlapping pair is within one cell
+  g.lo = req.lo;
+  // Existing granules that can touch the region
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3& x = p.x[i];
+    double m = p.radius[i] + rmax;
+    if (x.x > req.lo.x - m && x.x < req.hi.x + m && x.y > req.lo.y - m && x.y < req.hi.y + m &&
+        x.z > req.lo.z - m && x.z < req.hi.z + m)
+      g.add(x, (std::int32_t)i);
+  }
+  double vol = (req.hi.x - req.lo.x) * (req.hi.y - req.lo.y) * (req.hi.z - req.lo.z);
+  double solid = 0;
+  const double density = eng.model().density(req.material);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (;;) {
+    if (req.count > 0 && res.inserted >= req.count) break;
+    if (req.count <= 0 && res.mass_kg >= req.mass_kg) break;
+    int cls;
+    double r = 0.5 * sizes.draw(rng, cls);
+    double vsph = 4.0 / 3.0 * M_PI * r * r * r;
+    if ((solid + vsph) / vol > req.max_packing) return res;
+    bool placed = false;
+    for (int a = 0; a < req.attempts_per_granule && !placed; ++a) {
+      Vec3 x{req.lo.x + r + U(rng) * std::max(0.0, req.hi.x - req.lo.x - 2 * r),
+             req.lo.y + r + U(rng) * std::max(0.0, req.hi.y - req.lo.y - 2 * r),
+             req.lo.z + r + U(rng) * std::max(0.0, req.hi.z - req.lo.z - 2 * r)};
+      int c[3] = {g.coord(x.x, 0), g.coord(x.y, 1), g.coord(x.z, 2)};
+      bool free = true;
+      for (int dx = -1; dx <= 1 && free; ++dx)
+        for (int dy = -1; dy <= 1 && free; ++dy)
+          for (int dz = -1; dz <= 1 && free; ++dz) {
+            auto it = g.cells.find(g.key(c[0] + dx, c[1] + dy, c[2] + dz));
+            if (it == g.cells.end()) continue;
+            for (std::int32_t j : it->second) {
+              double s = r + p.radius[j];
+              if (norm2(x - p.x[j]) < s * s) { free = false; break; }
+            }
+          }
+      if (!free) continue;
+      std::size_t i = eng.add_granule(x, r, req.material, cls);
+      p.v[i] = req.velocity;
+      g.add(x, (std::int32_t)i);
+      placed = true;
+      solid += vsph;
+      res.mass_kg += density * vsph;
+      ++res.inserted;
+    }
+    if (!placed) return res;
+  }
+  res.complete = true;
+  return res;
+}
+
+}  // namespace tiledem

@@ -1,0 +1,31 @@
+// Random insertion of granules into a box region without overlaps (with each other and with the
+// granules already there), sizes from a sieve sampler.
+#pragma once
+#include <cstdint>
+#include <random>
+
+#include "engine.h"
+#include "sieve.h"
+
+namespace tiledem {
+
+struct InsertRequest {
+  Vec3 lo, hi;                    // region, m (granule centres stay r inside it)
+  std::int64_t count = 0;         // granules to insert (0: use mass_kg)
+  double mass_kg = 0;             // or total mass, kg
+  double max_packing = 0.35;      // stop when the region's solid fraction reaches this
+  int material = 0;
+  Vec3 velocity;                  // initial velocity, m/s
+  int attempts_per_granule = 200; // random trials before giving up on a granule
+};
+
+struct InsertResult {
+  std::int64_t inserted = 0;
+  double mass_kg = 0;
+  bool complete = false;          // false: the region was too full for the request
+};
+
+// Insert granules; deterministic for a given rng state. The engine's list is invalidated.
+InsertResult insert_random(Engine& eng, const SieveSampler& sizes, const InsertRequest& req, std::mt19937_64& rng);
+
+}  // namespace tiledem

@@ -1,0 +1,31 @@
+# One test binary per folder (engine, geometry, app); files are globbed so that adding a test is adding
+# a file. Catch2 v2's main is compiled once.
+find_package(Catch2 REQUIRED)
+include(Catch)
+add_library(tiledem_catch_main STATIC catch_main.cpp)
+target_link_libraries(tiledem_catch_main PUBLIC Catch2::Catch2)
+
+foreach(dir engine geometry app)
+  file(GLOB T_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  if(T_SRC)
+    add_executable(test_${dir} ${T_SRC})
+    if(dir STREQUAL "geometry")
+      target_link_libraries(test_${dir} PRIVATE tiledem_catch_main tiledem_geometry tiledem_meshcheck tiledem_sdf)
+    elseif(dir STREQUAL "engine")
+      target_link_libraries(test_${dir} PRIVATE tiledem_catch_main tiledem_engine tiledem_meshcheck tiledem_sdf)
+    else()
+      target_link_libraries(test_${dir} PRIVATE tiledem_catch_main tiledem_app)
+    endif()
+    target_compile_definitions(test_${dir} PRIVATE TILEDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                               TILEDEM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    catch_discover_tests(test_${dir} TEST_PREFIX "${dir}: " PROPERTIES TIMEOUT 600)
+  endif()
+endforeach()
+
+# Script tests (python readers of our outputs, whole-run checks): tests/scripts/*.sh, each one test.
+file(GLOB T_SCRIPTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scripts/*.sh)
+foreach(s IN LISTS T_SCRIPTS)
+  get_filename_component(n ${s} NAME_WE)
+  add_test(NAME "script: ${n}" COMMAND bash ${s} $<TARGET_FILE:tiledem> ${PROJECT_SOURCE_DIR})
+  set_tests_properties("script: ${n}" PROPERTIES TIMEOUT 600)
+endforeach()

@@ -1,0 +1,42 @@
+// Small builders for engine tests.
+#pragma once
+#include <cmath>
+#include <memory>
+
+#include "engine.h"
+
+namespace tiledem::test {
+
+// Pair coefficients of a linear spring-dashpot with restitution e (e = 1: no damping).
+inline PairCoeffs linear_pair(double kn, double e, double mu, double kt_over_kn = 2.0 / 7.0, double mu_r = 0) {
+  PairCoeffs c;
+  c.kn = kn;
+  c.kt_over_kn = kt_over_kn;
+  c.zeta = e < 1 ? ContactModel::restitution_to_zeta(e) : 0.0;
+  c.mu = mu;
+  c.mu_r = mu_r;
+  return c;
+}
+
+// An engine with granule material 0 and wall material 1 sharing the same pair coefficients.
+inline Engine make_engine(const ContactLawConfig& law, const PairCoeffs& c, double density, double skin,
+                          Vec3 gravity = {0, 0, 0}) {
+  ContactModel m = ContactModel::single(law, c, density);
+  int wall = m.add_material("wall", 0);
+  m.set_pair(0, wall, c);
+  EngineSettings s;
+  s.skin = skin;
+  s.gravity = gravity;
+  return Engine(std::move(m), s);
+}
+
+inline ContactLawConfig law(RollingLaw r = RollingLaw::none, TangentialLaw t = TangentialLaw::spring_coulomb) {
+  ContactLawConfig l;
+  l.rolling = r;
+  l.tangential = t;
+  return l;
+}
+
+inline double sphere_mass(double r, double rho) { return rho * 4.0 / 3.0 * M_PI * r * r * r; }
+
+}  // namespace tiledem::test
