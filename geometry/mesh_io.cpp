@@ -1,0 +1,320 @@
+// Mesh files in and out: assimp for reading (with our own binary-STL size check first), a small binary
+// STL writer for the asset generator.
+#include "mesh_io.h"
+
+#include <assimp/Importer.hpp>
+#include <assimp/config.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <system_error>
+#include <unordered_map>
+#include <vector>
+
+namespace tiledem {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::uintmax_t kStlHeaderBytes = 84;    // 80-byte comment + uint32 triangle count
+constexpr std::uintmax_t kStlTriangleBytes = 50;  // normal + 3 vertices (12 float32) + uint16
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw MeshError(path + ": " + what);
+}
+
+std::string fmt_coords(double x, double y, double z) {
+  std::ostringstream s;
+  s.precision(6);
+  s << "(" << x << ", " << y << ", " << z << ")";
+  return s.str();
+}
+
+std::uint32_t read_u32_le(const unsigned char* b) {
+  return std::uint32_t(b[0]) | std::uint32_t(b[1]) << 8 | std::uint32_t(b[2]) << 16 |
+         std::uint32_t(b[3]) << 24;
+}
+
+float read_f32_le(const unsigned char* b) {
+  std::uint32_t u = read_u32_le(b);
+  float f;
+  std::memcpy(&f, &u, sizeof f);
+  return f;
+}
+
+// Is this STL file ASCII? Binary when the size is exactly what the header's triangle count announces
+// (a binary header may start with "solid" too); otherwise ASCII when it starts with "solid" (after
+// blanks) and its first kilobyte has no NUL byte (float data nearly always has some). Anything else is
+// taken for binary, and then fails the size check.
+bool is_ascii_stl(const std::vector<unsigned char>& head, std::uintmax_t size) {
+  if (size >= kStlHeaderBytes && head.size() >= kStlHeaderBytes &&
+      size == kStlHeaderBytes + kStlTriangleBytes * std::uintmax_t(read_u32_le(head.data() + 80)))
+    return false;
+  std::size_t i = 0;
+  while (i < head.size() && std::isspace(head[i])) ++i;
+  static const char kSolid[] = "solid";
+  if (head.size() - i < 5) return false;
+  for (int k = 0; k < 5; ++k)
+    if (std::tolower(head[i + k]) != kSolid[k]) return false;
+  return std::find(head.begin(), head.end(), 0) == head.end();
+}
+
+// Binary STL checked before assimp sees it: assimp may accept a truncated file, and it would pass NaN
+// coordinates on to its vertex welding. Checks the header's triangle count against the file size and
+// every coordinate for finiteness.
+void precheck_binary_stl(const std::string& path, std::uintmax_t size) {
+  if (size < kStlHeaderBytes) {
+    std::ostringstream m;
+    m << "truncated binary STL: " << size << " bytes, shorter than the " << kStlHeaderBytes
+      << "-byte header";
+    fail(path, m.str());
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(path, "cannot open the file for reading");
+  std::vector<unsigned char> header(kStlHeaderBytes);
+  in.read(reinterpret_cast<char*>(header.data()), std::streamsize(header.size()));
+  if (!in) fail(path, "cannot read the binary STL header");
+  const std::uint32_t n = read_u32_le(header.data() + 80);
+  const std::uintmax_t expected = kStlHeaderBytes + kStlTriangleBytes * std::uintmax_t(n);
+  if (size < expected) {
+    std::ostringstream m;
+    m << "truncated binary STL: the header announces " << n << " triangles (" << expected
+      << " bytes) but the file has " << size << " bytes (" << (size - kStlHeaderBytes) / kStlTriangleBytes
+      << " complete triangles)";
+    fail(path, m.str());
+  }
+  if (n == 0) fail(path, "empty mesh: the binary STL header announces 0 triangles");
+  // Bytes after the announced triangles are ignored (as assimp does); some exporters pad files.
+
+  // Non-finite coordinates, named by triangle and corner (file order).
+  std::vector<unsigned char> tri(kStlTriangleBytes);
+  for (std::uint32_t t = 0; t < n; ++t) {
+    in.read(reinterpret_cast<char*>(tri.data()), std::streamsize(tri.size()));
+    if (!in) fail(path, "read error in the binary STL triangle data");
+    for (int k = 0; k < 3; ++k) {
+      const unsigned char* p = tri.data() + 12 + 12 * k;
+      const float x = read_f32_le(p), y = read_f32_le(p + 4), z = read_f32_le(p + 8);
+      if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
+        std::ostringstream m;
+        m << "non-finite coordinates: vertex " << k << " of triangle " << t << " is "
+          << fmt_coords(x, y, z);
+        fail(path, m.str());
+      }
+    }
+  }
+}
+
+// Exact-position key for the weld across meshes (-0 and +0 are made equal by adding 0.0).
+struct PosKey {
+  double x, y, z;
+  bool operator==(const PosKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct PosKeyHash {
+  std::size_t operator()(const PosKey& k) const {
+    std::hash<double> h;
+    std::size_t s = h(k.x);
+    s ^= h(k.y) + 0x9e3779b97f4a7c15ULL + (s << 6) + (s >> 2);
+    s ^= h(k.z) + 0x9e3779b97f4a7c15ULL + (s << 6) + (s >> 2);
+    return s;
+  }
+};
+
+// Transform of a point by an assimp node matrix, in double.
+Vec3 transform_point(const aiMatrix4x4& m, const aiVector3D& p) {
+  const double x = p.x, y = p.y, z = p.z;
+  return {m.a1 * x + m.a2 * y + m.a3 * z + m.a4, m.b1 * x + m.b2 * y + m.b3 * z + m.b4,
+          m.c1 * x + m.c2 * y + m.c3 * z + m.c4};
+}
+
+}  // namespace
+
+void apply_placement(TriMesh& mesh, const MeshPlacement& placement) {
+  const std::string name = mesh.source.empty() ? std::string("mesh") : mesh.source;
+  if (!std::isfinite(placement.scale) || placement.scale <= 0) {
+    std::ostringstream m;
+    m << "invalid placement: scale " << placement.scale << " must be finite and > 0";
+    fail(name, m.str());
+  }
+  const Quat& q = placement.rotation;
+  const double qn = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+  const Vec3& t = placement.translation_m;
+  if (!std::isfinite(qn) || qn == 0 || !std::isfinite(t.x) || !std::isfinite(t.y) ||
+      !std::isfinite(t.z))
+    fail(name, "invalid placement: rotation must be a finite non-zero quaternion and the translation finite");
+  const Quat worldFromFile = q.normalized();
+  for (Vec3& p : mesh.vertices) p = worldFromFile.rotate(placement.scale * p) + t;
+}
+
+TriMesh load_mesh(const std::string& path, const MeshPlacement& placement) {
+  // File-system level checks
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) fail(path, "no such file");
+  if (!fs::is_regular_file(st)) fail(path, "not a regular file");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) fail(path, "cannot determine the file size: " + ec.message());
+  if (size == 0) fail(path, "empty file (0 bytes)");
+
+  // STL: decide ASCII or binary ourselves; check binary STL size and coordinates before assimp
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".stl") {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) fail(path, "cannot open the file for reading");
+    std::vector<unsigned char> head(std::size_t(std::min<std::uintmax_t>(size, 1024)));
+    in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+    if (!in) fail(path, "cannot read the file");
+    if (!is_ascii_stl(head, size)) precheck_binary_stl(path, size);
+  }
+
+  // Read with assimp: triangulate, drop points and lines, drop normals/uvs/colours. No
+  // aiProcess_JoinIdenticalVertices: its epsilon is absolute, in file units, and applied unevenly (seen
+  // with assimp 5.2.5 on an ASCII STL: corners 3e-6 apart were merged, 1e-6 apart were not), a silent
+  // tolerance that could collapse fine features. The exact weld below merges what STL/OBJ/PLY repeat;
+  // check_and_repair welds with a reported, relative tolerance.
+  Assimp::Importer imp;
+  imp.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+                                                     aiComponent_COLORS | aiComponent_TEXCOORDS);
+  imp.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene =
+      imp.ReadFile(path, aiProcess_Triangulate | aiProcess_RemoveComponent | aiProcess_SortByPType);
+  if (!scene) fail(path, std::string("unreadable or unknown mesh format: ") + imp.GetErrorString());
+
+  // Non-finite coordinates (before welding, so that the index is the file's corner index)
+  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
+    const aiMesh* am = scene->mMeshes[mi];
+    for (unsigned v = 0; v < am->mNumVertices; ++v) {
+      const aiVector3D& p = am->mVertices[v];
+      if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) continue;
+      std::ostringstream m;
+      m << "non-finite coordinates: vertex " << v;
+      if (scene->mNumMeshes > 1) m << " of mesh " << mi;
+      for (unsigned f = 0; f < am->mNumFaces; ++f) {
+        const aiFace& face = am->mFaces[f];
+        if (std::find(face.mIndices, face.mIndices + face.mNumIndices, v) != face.mIndices + face.mNumIndices) {
+          m << " (a corner of triangle " << f << ")";
+          break;
+        }
+      }
+      m << " is " << fmt_coords(p.x, p.y, p.z);
+      fail(path, m.str());
+    }
+  }
+
+  // Merge the triangles of every mesh referenced by the node tree, node transforms applied, with an
+  // exact weld of coincident vertices across meshes
+  TriMesh mesh;
+  mesh.source = path;
+  std::unordered_map<PosKey, int, PosKeyHash> index_of;
+  std::function<void(const aiNode*, const aiMatrix4x4&)> visit = [&](const aiNode* node,
+                                                                      const aiMatrix4x4& parent) {
+    const aiMatrix4x4 fileFromNode = parent * node->mTransformation;
+    for (unsigned k = 0; k < node->mNumMeshes; ++k) {
+      const aiMesh* am = scene->mMeshes[node->mMeshes[k]];
+      std::vector<int> local(am->mNumVertices);
+      for (unsigned v = 0; v < am->mNumVertices; ++v) {
+        const Vec3 p = transform_point(fileFromNode, am->mVertices[v]);
+        const PosKey key{p.x + 0.0, p.y + 0.0, p.z + 0.0};
+        auto it = index_of.find(key);
+        if (it == index_of.end()) {
+          it = index_of.emplace(key, int(mesh.vertices.size())).first;
+          mesh.vertices.push_back(p);
+        }
+        local[v] = it->second;
+      }
+      for (unsigned f = 0; f < am->mNumFaces; ++f) {
+        const aiFace& face = am->mFaces[f];
+        if (face.mNumIndices != 3) continue;  // points/lines left by SortByPType (none expected)
+        mesh.triangles.push_back({local[face.mIndices[0]], local[face.mIndices[1]], local[face.mIndices[2]]});
+      }
+    }
+    for (unsigned c = 0; c < node->mNumChildren; ++c) visit(node->mChildren[c], fileFromNode);
+  };
+  if (scene->mRootNode) visit(scene->mRootNode, aiMatrix4x4());
+  if (mesh.triangles.empty()) fail(path, "empty mesh: no triangles");
+
+  // Non-finite after node transforms (a broken transform in the file)
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const Vec3& p = mesh.vertices[v];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      fail(path, "non-finite coordinates after applying the file's node transforms: vertex " +
+                     std::to_string(v) + " is " + fmt_coords(p.x, p.y, p.z));
+  }
+
+  apply_placement(mesh, placement);
+  return mesh;
+}
+
+void save_stl(const TriMesh& mesh, const std::string& path) {
+  if (mesh.triangles.size() > std::numeric_limits<std::uint32_t>::max())
+    fail(path, "too many triangles for binary STL");
+  const int nv = int(mesh.vertices.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int i : mesh.triangles[t])
+      if (i < 0 || i >= nv)
+        fail(path, "cannot write: triangle " + std::to_string(t) + " refers to vertex " + std::to_string(i) +
+                       " but the mesh has " + std::to_string(nv) + " vertices");
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const Vec3& p = mesh.vertices[v];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      fail(path, "cannot write: vertex " + std::to_string(v) + " is " + fmt_coords(p.x, p.y, p.z));
+  }
+
+  // Little-endian encoders
+  std::vector<unsigned char> buf;
+  buf.reserve(kStlHeaderBytes + kStlTriangleBytes * mesh.triangles.size());
+  auto put_u32 = [&buf](std::uint32_t u) {
+    for (int k = 0; k < 4; ++k) buf.push_back((u >> (8 * k)) & 0xffu);
+  };
+  auto put_f32 = [&put_u32](double d) {
+    const float f = float(d);
+    std::uint32_t u;
+    std::memcpy(&u, &f, sizeof u);
+    put_u32(u);
+  };
+
+  // Header: 80 bytes of text (not starting with "solid", which some readers take for ASCII STL)
+  std::string header = "tiledem binary STL";
+  header.resize(80, ' ');
+  buf.insert(buf.end(), header.begin(), header.end());
+  put_u32(std::uint32_t(mesh.triangles.size()));
+  for (const auto& t : mesh.triangles) {
+    const Vec3 &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
+    const Vec3 n = normalized(cross(b - a, c - a));
+    put_f32(n.x), put_f32(n.y), put_f32(n.z);
+    for (const Vec3* p : {&a, &b, &c}) put_f32(p->x), put_f32(p->y), put_f32(p->z);
+    buf.push_back(0), buf.push_back(0);  // attribute byte count
+  }
+
+  // Write to path.tmp, then rename onto path
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) fail(path, "cannot open " + tmp + " for writing");
+    out.write(reinterpret_cast<const char*>(buf.data()), std::streamsize(buf.size()));
+    out.close();
+    if (!out) {
+      std::remove(tmp.c_str());
+      fail(path, "write error on " + tmp);
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    fail(path, "cannot rename " + tmp + " onto it: " + ec.message());
+  }
+}
+
+}  // namespace tiledem
