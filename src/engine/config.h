@@ -58,6 +58,7 @@ struct SieveCurve {
 
 // Where and how granules enter.
 struct SourceConfig {
+  std::string name;                    // referred to by fill stages
   std::string material;                // granule material name
   Vec3 region_lo, region_hi;           // box region to fill, m (world frame)
   std::int64_t count = 0;              // number of granules (or use mass_kg)
