@@ -1,0 +1,652 @@
+#include "case_file.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace tiledem {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Where {
+  int line = 0, column = 0;
+};
+
+Where where(const YAML::Node& n) {
+  if (!n.IsDefined()) return {};
+  YAML::Mark m = n.Mark();
+  if (m.is_null() || m.line < 0) return {};
+  return {m.line + 1, m.column + 1};
+}
+
+// Problems found while filling the config (after the schema check passed).
+struct Context {
+  std::string file;
+  std::string base_dir;  // absolute
+  std::vector<CaseProblem> problems;
+
+  void add(Where w, const std::string& path, std::string message) {
+    problems.push_back({file, w.line, w.column, path, std::move(message)});
+  }
+};
+
+// A number for messages: "0.0005", "1e-09".
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string child_path(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+std::string item_path(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
+
+// Scalar conversions of values that the schema check has accepted.
+double to_number(const YAML::Node& n) {
+  double v = 0;
+  parse_number(n.Scalar(), v);
+  return v;
+}
+long long to_integer(const YAML::Node& n) { return std::strtoll(n.Scalar().c_str(), nullptr, 10); }
+bool to_bool(const YAML::Node& n) {
+  const std::string& s = n.Scalar();
+  return s == "true" || s == "True" || s == "TRUE";
+}
+Vec3 to_vec3(const YAML::Node& n) { return {to_number(n[0]), to_number(n[1]), to_number(n[2])}; }
+
+// A validated map of the case file, read with the schema's defaults for the keys left out.
+class MapReader {
+ public:
+  // `node` may be undefined (the whole map left out): every key then takes its default; `fallback`
+  // is where problems about it are reported.
+  MapReader(YAML::Node node, const SchemaNode& schema, std::string path, Where fallback)
+      : node_(node), schema_(&schema), path_(std::move(path)), where_(fallback) {
+    if (node_.IsDefined() && node_.IsMap()) where_ = where(node_);
+    else node_ = YAML::Node(YAML::NodeType::Undefined);
+    if (!schema_->variant_key.empty()) {
+      YAML::Node v = find(schema_->variant_key);
+      if (v.IsDefined()) variant_ = v.Scalar();
+      else if (const SchemaNode* f = schema_->field(schema_->variant_key)) variant_ = f->default_yaml;
+    }
+  }
+
+  bool has(const std::string& key) const { return find(key).IsDefined(); }
+  // Where the value of `key` is, or the map itself when the key is left out.
+  Where at(const std::string& key) const {
+    Where w = where(find(key));
+    return w.line ? w : where_;
+  }
+  Where at() const { return where_; }
+  // Where item i of the list `key` is (the list, or the map, when unknown).
+  Where at(const std::string& key, std::size_t i) const {
+    YAML::Node list = find(key);
+    Where w = list.IsDefined() && list.IsSequence() && i < list.size() ? where(list[i]) : Where{};
+    return w.line ? w : at(key);
+  }
+  std::string path(const std::string& key) const { return child_path(path_, key); }
+  const std::string& path() const { return path_; }
+  const std::string& variant() const { return variant_; }
+
+  // The value of `key` as written, or its schema default; throws std::logic_error when there is
+  // neither (a schema bug: the key should be required or read through has()).
+  YAML::Node value(const std::string& key) const {
+    YAML::Node v = find(key);
+    if (v.IsDefined()) return v;
+    const SchemaNode& f = field(key);
+    if (f.default_yaml.empty()) throw std::logic_error("case schema: key `" + path(key) + "` has no default");
+    return YAML::Load(f.default_yaml);
+  }
+
+  double number(const std::string& key) const { return to_number(value(key)); }
+  std::optional<double> opt_number(const std::string& key) const {
+    if (!has(key)) return std::nullopt;
+    return to_number(find(key));
+  }
+  long long integer(const std::string& key) const { return to_integer(value(key)); }
+  bool boolean(const std::string& key) const { return to_bool(value(key)); }
+  std::string str(const std::string& key) const { return value(key).Scalar(); }
+  Vec3 vec3(const std::string& key) const { return to_vec3(value(key)); }
+
+  std::vector<double> numbers(const std::string& key) const {
+    std::vector<double> r;
+    if (has(key) || !field(key).default_yaml.empty())
+      for (const YAML::Node& n : value(key)) r.push_back(to_number(n));
+    return r;
+  }
+  std::vector<Vec3> vec3s(const std::string& key) const {
+    std::vector<Vec3> r;
+    if (has(key))
+      for (const YAML::Node& n : find(key)) r.push_back(to_vec3(n));
+    return r;
+  }
+  // Strings of a list with where each one is written.
+  std::vector<std::pair<std::string, Where>> strings(const std::string& key) const {
+    std::vector<std::pair<std::string, Where>> r;
+    if (has(key))
+      for (const YAML::Node& n : find(key)) r.push_back({n.Scalar(), where(n)});
+    return r;
+  }
+
+  MapReader map(const std::string& key) const { return MapReader(find(key), field(key), path(key), at(key)); }
+  std::vector<MapReader> maps(const std::string& key) const {
+    std::vector<MapReader> r;
+    YAML::Node list = find(key);
+    if (!list.IsDefined()) return r;
+    const SchemaNode& item = field(key).item();
+    for (std::size_t i = 0; i < list.size(); ++i)
+      r.emplace_back(list[i], item, item_path(path(key), i), where(list));
+    return r;
+  }
+
+ private:
+  YAML::Node find(const std::string& key) const {
+    if (!node_.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
+    for (auto it = node_.begin(); it != node_.end(); ++it)
+      if (it->first.IsScalar() && it->first.Scalar() == key) return it->second;
+    return YAML::Node(YAML::NodeType::Undefined);
+  }
+  const SchemaNode& field(const std::string& key) const {
+    const SchemaNode* f = schema_->field(key, variant_);
+    if (!f) throw std::logic_error("case schema: no key `" + path(key) + "`");
+    return *f;
+  }
+
+  YAML::Node node_;
+  const SchemaNode* schema_;
+  std::string path_;
+  Where where_;
+  std::string variant_;
+};
+
+// A name that must refer to one of `known` (materials, sources, walls).
+bool check_name(Context& ctx, const std::string& name, const std::vector<std::string>& known,
+                const std::string& what, Where w, const std::string& path) {
+  for (const std::string& k : known)
+    if (k == name) return true;
+  std::string msg = "unknown " + what + " `" + name + "`";
+  std::string near = nearest_word(name, known);
+  if (!near.empty()) msg += ", did you mean `" + near + "`?";
+  else if (known.empty()) msg += " (none is defined)";
+  else {
+    msg += " (defined: ";
+    for (std::size_t i = 0; i < known.size(); ++i) msg += (i ? ", `" : "`") + known[i] + "`";
+    msg += ")";
+  }
+  ctx.add(w, path, msg);
+  return false;
+}
+
+// Names within one list must be unique.
+void check_unique(Context& ctx, const std::vector<MapReader>& items, const std::string& what) {
+  std::vector<std::pair<std::string, Where>> seen;
+  for (const MapReader& m : items) {
+    std::string n = m.str("name");
+    for (const auto& [s, w] : seen)
+      if (s == n) ctx.add(m.at("name"), m.path("name"), "duplicate " + what + " name `" + n + "` (first at line " + std::to_string(w.line) + ")");
+    seen.push_back({n, m.at("name")});
+  }
+}
+
+std::string resolve_path(const Context& ctx, const std::string& file) {
+  fs::path p(file);
+  if (p.is_relative()) p = fs::path(ctx.base_dir) / p;
+  return p.lexically_normal().string();
+}
+
+bool is_zero(const Vec3& v) { return v.x == 0 && v.y == 0 && v.z == 0; }
+
+void check_nonzero(Context& ctx, const MapReader& m, const std::string& key) {
+  if (is_zero(m.vec3(key))) ctx.add(m.at(key), m.path(key), "must not be the zero vector");
+}
+
+void check_box(Context& ctx, const MapReader& m, const Vec3& lo, const Vec3& hi, const std::string& lo_key,
+               const std::string& hi_key) {
+  std::string bad;
+  for (int k = 0; k < 3; ++k)
+    if (!(lo[k] < hi[k])) bad += (bad.empty() ? "" : "; ") + std::string(1, "xyz"[k]) + ": " + num(lo[k]) + " >= " + num(hi[k]);
+  if (!bad.empty())
+    ctx.add(m.at(hi_key), m.path(hi_key), "`" + lo_key + "` must be below `" + hi_key + "` in every coordinate (" + bad + ")");
+}
+
+// splitmix64: decorrelated per-source seeds from the case seed.
+std::uint64_t mix_seed(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// ---- Sections ------------------------------------------------------------------------------------
+
+void read_materials(Context& ctx, const MapReader& root, CaseConfig& cfg) {
+  std::vector<MapReader> items = root.maps("materials");
+  check_unique(ctx, items, "material");
+  for (const MapReader& m : items) {
+    MaterialConfig mat;
+    mat.name = m.str("name");
+    mat.density_kg_m3 = m.number("density_kg_m3");
+    mat.youngs_modulus_pa = m.number("youngs_modulus_Pa");
+    mat.poisson_ratio = m.number("poisson_ratio");
+    cfg.materials.push_back(mat);
+  }
+}
+
+std::vector<std::string> material_names(const CaseConfig& cfg) {
+  std::vector<std::string> names;
+  for (const MaterialConfig& m : cfg.materials) names.push_back(m.name);
+  return names;
+}
+
+void read_contact(const MapReader& root, CaseConfig& cfg) {
+  MapReader c = root.map("contact");
+  std::string n = c.str("normal"), t = c.str("tangential"), r = c.str("rolling"), h = c.str("cohesion");
+  cfg.law.normal = n == "hertz" ? NormalLaw::hertz : NormalLaw::linear;
+  cfg.law.tangential = t == "none" ? TangentialLaw::none : TangentialLaw::spring_coulomb;
+  cfg.law.rolling = r == "none" ? RollingLaw::none : (r == "cdt" ? RollingLaw::cdt : RollingLaw::epsd);
+  cfg.law.cohesion = h == "sjkr" ? CohesionLaw::sjkr : CohesionLaw::none;
+}
+
+void read_pairs(Context& ctx, const MapReader& root, CaseConfig& cfg) {
+  const std::vector<std::string> known = material_names(cfg);
+  std::vector<std::pair<std::set<std::string>, Where>> seen;
+  for (const MapReader& m : root.maps("pairs")) {
+    PairConfig p;
+    auto names = m.strings("materials");
+    p.a = names.at(0).first;
+    p.b = names.at(1).first;
+    for (std::size_t i = 0; i < 2; ++i)
+      check_name(ctx, names[i].first, known, "material", names[i].second, item_path(m.path("materials"), i));
+
+    // The same pair twice (in either order)
+    std::set<std::string> key = {p.a, p.b};
+    for (const auto& [s, w] : seen)
+      if (s == key)
+        ctx.add(m.at("materials"), m.path("materials"),
+                "pair `" + p.a + "`-`" + p.b + "` is given twice (first at line " + std::to_string(w.line) + ")");
+    seen.push_back({key, m.at("materials")});
+
+    p.kn_n_m = m.number("kn_N_m");
+    p.kt_over_kn = m.number("kt_over_kn");
+    p.restitution = m.opt_number("restitution");
+    p.damping_ns_m = m.opt_number("damping_Ns_m");
+    p.friction = m.has("friction_angle_deg") ? std::tan(m.number("friction_angle_deg") * kPi / 180.0)
+                                              : m.number("friction");
+    p.rolling_friction = m.number("rolling_friction");
+    p.rolling_damping_ratio = m.number("rolling_damping_ratio");
+    p.cohesion_energy_j_m3 = m.number("cohesion_energy_J_m3");
+
+    // Parameters of a slot that the contact law does not use are refused, not silently ignored
+    if (cfg.law.rolling == RollingLaw::none && p.rolling_friction > 0)
+      ctx.add(m.at("rolling_friction"), m.path("rolling_friction"), "rolling friction needs `contact.rolling: epsd` or `cdt` (it is `none`)");
+    if (cfg.law.rolling != RollingLaw::epsd && p.rolling_damping_ratio > 0)
+      ctx.add(m.at("rolling_damping_ratio"), m.path("rolling_damping_ratio"), "rolling damping is a part of the EPSD law: needs `contact.rolling: epsd`");
+    if (cfg.law.cohesion == CohesionLaw::none && p.cohesion_energy_j_m3 > 0)
+      ctx.add(m.at("cohesion_energy_J_m3"), m.path("cohesion_energy_J_m3"), "cohesion energy needs `contact.cohesion: sjkr` (it is `none`)");
+    cfg.pairs.push_back(p);
+  }
+}
+
+void read_sieve(Context& ctx, const MapReader& root, CaseConfig& cfg) {
+  MapReader s = root.map("sieve");
+  std::vector<double> sizes = s.numbers("sizes_m"), passing = s.numbers("passing_percent");
+  if (sizes.size() != passing.size()) {
+    ctx.add(s.at("passing_percent"), s.path("passing_percent"),
+            "has " + std::to_string(passing.size()) + " values but `sizes_m` has " + std::to_string(sizes.size()));
+    return;
+  }
+  for (std::size_t i = 1; i < sizes.size(); ++i)
+    if (!(sizes[i] > sizes[i - 1])) {
+      ctx.add(s.at("sizes_m", i), item_path(s.path("sizes_m"), i), "sieve sizes must increase strictly (" +
+              num(sizes[i - 1]) + " then " + num(sizes[i]) + ")");
+      break;
+    }
+  for (std::size_t i = 1; i < passing.size(); ++i)
+    if (passing[i] < passing[i - 1]) {
+      ctx.add(s.at("passing_percent", i), item_path(s.path("passing_percent"), i),
+              "cumulative passing must not decrease (" + num(passing[i - 1]) + " then " +
+                  num(passing[i]) + ")");
+      break;
+    }
+  if (!passing.empty() && std::abs(passing.back() - 100.0) > 1e-9)
+    ctx.add(s.at("passing_percent", passing.size() - 1), item_path(s.path("passing_percent"), passing.size() - 1),
+            "the sieve curve must end at 100 % passing (got " + num(passing.back()) + ")");
+  cfg.sieve.size_m = sizes;
+  for (double p : passing) cfg.sieve.passing.push_back(p / 100.0);
+}
+
+void read_domain(Context& ctx, const MapReader& root, CaseConfig& cfg) {
+  MapReader d = root.map("domain");
+  cfg.domain_lo = d.vec3("lo_m");
+  cfg.domain_hi = d.vec3("hi_m");
+  check_box(ctx, d, cfg.domain_lo, cfg.domain_hi, "lo_m", "hi_m");
+}
+
+void read_sources(Context& ctx, const MapReader& root, CaseConfig& cfg, std::vector<std::string>& names) {
+  const std::vector<std::string> known = material_names(cfg);
+  std::vector<MapReader> items = root.maps("sources");
+  check_unique(ctx, items, "source");
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const MapReader& m = items[i];
+    SourceConfig s;
+    s.name = m.str("name");
+    names.push_back(m.str("name"));
+    s.material = m.str("material");
+    check_name(ctx, s.material, known, "material", m.at("material"), m.path("material"));
+    s.region_lo = m.vec3("lo_m");
+    s.region_hi = m.vec3("hi_m");
+    check_box(ctx, m, s.region_lo, s.region_hi, "lo_m", "hi_m");
+    for (int k = 0; k < 3; ++k)
+      if (s.region_lo[k] < cfg.domain_lo[k] || s.region_hi[k] > cfg.domain_hi[k]) {
+        ctx.add(m.at("hi_m"), m.path("hi_m"), "the insertion box is not inside the domain (`domain.lo_m`, `domain.hi_m`): granules would be removed at once");
+        break;
+      }
+    s.count = m.has("count") ? m.integer("count") : 0;
+    s.mass_kg = m.has("mass_kg") ? m.number("mass_kg") : 0.0;
+    s.packing_fraction = m.number("packing_fraction");
+    s.velocity = m.vec3("velocity_m_s");
+    s.start_s = m.number("start_s");
+    s.seed = m.has("seed") ? static_cast<std::uint64_t>(m.integer("seed")) : mix_seed(cfg.seed + 1 + i);
+    cfg.sources.push_back(s);
+  }
+}
+
+// The motion of a wall; `area` is the wall's pressure area (m^2) for servo targets in Pa.
+void read_motion(Context& ctx, const MapReader& m, MotionConfig& mc, double area) {
+  mc.kind = m.variant();
+  if (mc.kind == "waypoints") {
+    mc.times_s = m.numbers("times_s");
+    mc.positions_m = m.vec3s("positions_m");
+    mc.angles_rad = m.numbers("angles_rad");
+    mc.interpolation = m.str("interpolation");
+    for (std::size_t i = 1; i < mc.times_s.size(); ++i)
+      if (!(mc.times_s[i] > mc.times_s[i - 1])) {
+        ctx.add(m.at("times_s", i), item_path(m.path("times_s"), i), "waypoint times must increase strictly");
+        break;
+      }
+    if (!m.has("positions_m") && !m.has("angles_rad"))
+      ctx.add(m.at(), m.path(), "waypoints need `positions_m` or `angles_rad`");
+    if (m.has("positions_m") && mc.positions_m.size() != mc.times_s.size())
+      ctx.add(m.at("positions_m"), m.path("positions_m"), "has " + std::to_string(mc.positions_m.size()) +
+              " positions for " + std::to_string(mc.times_s.size()) + " times");
+    if (m.has("angles_rad") && mc.angles_rad.size() != mc.times_s.size())
+      ctx.add(m.at("angles_rad"), m.path("angles_rad"), "has " + std::to_string(mc.angles_rad.size()) +
+              " angles for " + std::to_string(mc.times_s.size()) + " times");
+  } else if (mc.kind == "table") {
+    mc.table_file = resolve_path(ctx, m.str("file"));
+    mc.interpolation = m.str("interpolation");
+  } else if (mc.kind == "oscillation") {
+    mc.direction = m.vec3("direction");
+    check_nonzero(ctx, m, "direction");
+    mc.amplitude_m = m.number("amplitude_m");
+    mc.frequency_hz = m.number("frequency_Hz");
+    mc.phase_rad = m.number("phase_rad");
+  } else if (mc.kind == "expression") {
+    mc.position_expr = {m.str("x_m"), m.str("y_m"), m.str("z_m")};
+    mc.angle_expr = m.str("angle_rad");
+    for (const char* k : {"x_m", "y_m", "z_m", "angle_rad"})
+      if (m.str(k).empty()) ctx.add(m.at(k), m.path(k), "empty expression");
+  } else if (mc.kind == "servo") {
+    mc.direction = m.vec3("direction");
+    check_nonzero(ctx, m, "direction");
+    mc.speed_m_s = m.number("speed_m_s");
+    mc.cycles = static_cast<int>(m.integer("cycles"));
+
+    // Targets are N without a pressure area, Pa with one (the engine's convention): convert
+    bool in_pa = m.has("target_high_Pa") || m.has("target_low_Pa");
+    if (in_pa && !(area > 0)) {
+      const char* k = m.has("target_high_Pa") ? "target_high_Pa" : "target_low_Pa";
+      ctx.add(m.at(k), m.path(k), "pressure targets need the wall's `pressure_area_m2` (> 0)");
+      return;
+    }
+    auto target = [&](const std::string& base) {
+      if (m.has(base + "_Pa")) return m.number(base + "_Pa");
+      double f = m.number(base + "_N");
+      return area > 0 ? f / area : f;
+    };
+    mc.target_high = target("target_high");
+    mc.target_low = target("target_low");
+    if (!(mc.target_low < mc.target_high)) {
+      const char* k = m.has("target_low_Pa") ? "target_low_Pa" : "target_low_N";
+      ctx.add(m.at(k), m.path(k), "the low target must be below the high target");
+    }
+  }
+  if (mc.kind == "waypoints" || mc.kind == "table" || mc.kind == "expression") {
+    mc.axis = m.vec3("axis");
+    mc.pivot = m.vec3("pivot_m");
+    check_nonzero(ctx, m, "axis");
+  }
+}
+
+void read_walls(Context& ctx, const MapReader& root, CaseConfig& cfg) {
+  const std::vector<std::string> known = material_names(cfg);
+  std::vector<MapReader> items = root.maps("walls");
+  check_unique(ctx, items, "wall");
+  for (const MapReader& m : items) {
+    WallConfig w;
+    w.name = m.str("name");
+    w.kind = m.str("kind");
+    w.material = m.str("material");
+    check_name(ctx, w.material, known, "material", m.at("material"), m.path("material"));
+    w.pressure_area_m2 = m.number("pressure_area_m2");
+    if (w.kind == "plane") {
+      w.point = m.vec3("point_m");
+      w.normal = m.vec3("normal");
+      check_nonzero(ctx, m, "normal");
+    } else if (w.kind == "box") {
+      w.lo = m.vec3("lo_m");
+      w.hi = m.vec3("hi_m");
+      w.open_top = m.boolean("open_top");
+      check_box(ctx, m, w.lo, w.hi, "lo_m", "hi_m");
+    } else if (w.kind == "mesh") {
+      w.file = resolve_path(ctx, m.str("file"));
+      w.scale = m.number("scale");
+      w.translation_m = m.vec3("translation_m");
+      w.rotation_axis = m.vec3("rotation_axis");
+      w.rotation_deg = m.number("rotation_deg");
+      w.shell = m.boolean("shell");
+      w.shell_thickness_m = m.number("shell_thickness_m");
+      w.voxel_m = m.number("voxel_m");
+      check_nonzero(ctx, m, "rotation_axis");
+      if (w.shell && !(w.shell_thickness_m > 0))
+        ctx.add(m.at("shell_thickness_m"), m.path("shell_thickness_m"), "a shell wall needs `shell_thickness_m` > 0");
+    }
+    read_motion(ctx, m.map("motion"), w.motion, w.pressure_area_m2);
+    cfg.walls.push_back(w);
+  }
+}
+
+void read_stages(Context& ctx, const MapReader& root, CaseConfig& cfg, const std::vector<std::string>& source_names) {
+  std::vector<std::string> wall_names;
+  for (const WallConfig& w : cfg.walls) wall_names.push_back(w.name);
+  std::vector<MapReader> items = root.maps("stages");
+  check_unique(ctx, items, "stage");
+  for (const MapReader& m : items) {
+    StageConfig s;
+    s.name = m.str("name");
+    s.kind = m.str("kind");
+    s.duration_s = m.has("duration_s") ? m.number("duration_s") : 0.0;
+    s.max_duration_s = m.has("max_duration_s") ? m.number("max_duration_s") : 0.0;
+    s.ke_per_granule_j = m.number("ke_per_granule_J");
+
+    // How the stage ends
+    if (s.kind != "strike_off" && !(s.duration_s > 0) && !(s.max_duration_s > 0))
+      ctx.add(m.at(), m.path(), "stage `" + s.name + "` needs `duration_s` or `max_duration_s` (> 0)");
+    if (s.ke_per_granule_j > 0 && m.has("duration_s"))
+      ctx.add(m.at("ke_per_granule_J"), m.path("ke_per_granule_J"), "a stop criterion needs `max_duration_s` as its bound, not `duration_s`");
+    if (s.kind == "settle" && s.max_duration_s > 0 && !(s.ke_per_granule_j > 0))
+      ctx.add(m.at("max_duration_s"), m.path("max_duration_s"), "`max_duration_s` bounds a stop criterion: give `ke_per_granule_J` too, or use `duration_s`");
+
+    // What it refers to
+    auto sources = m.strings("sources");
+    for (std::size_t i = 0; i < sources.size(); ++i) {
+      const auto& [name, w] = sources[i];
+      check_name(ctx, name, source_names, "source", w, item_path(m.path("sources"), i));
+      s.sources.push_back(name);
+    }
+    if (s.kind == "strike_off") s.strike_height_m = m.number("strike_height_m");
+    auto walls = m.strings("walls");
+    for (std::size_t i = 0; i < walls.size(); ++i) {
+      const auto& [name, w] = walls[i];
+      std::string p = item_path(m.path("walls"), i);
+      if (check_name(ctx, name, wall_names, "wall", w, p))
+        for (const WallConfig& wc : cfg.walls)
+          if (wc.name == name && wc.motion.kind == "fixed")
+            ctx.add(w, p, "wall `" + name + "` has no motion (give it `motion:` with a `kind` other than `fixed`)");
+      s.walls.push_back(name);
+    }
+    cfg.stages.push_back(s);
+  }
+}
+
+void read_run_control(Context& ctx, const MapReader& root, CaseConfig& cfg) {
+  MapReader o = root.map("output");
+  cfg.output.dir = o.str("dir");
+  if (cfg.output.dir.empty()) ctx.add(o.at("dir"), o.path("dir"), "the output folder must not be empty (`.` is the working directory)");
+  cfg.output.vtk_every_s = o.number("vtk_every_s");
+  cfg.output.csv_every_s = o.number("csv_every_s");
+  cfg.output.checkpoint_every_s = o.number("checkpoint_every_s");
+
+  MapReader t = root.map("time_step");
+  cfg.time_step.safety = t.number("safety");
+  cfg.time_step.dt_s = t.opt_number("dt_s");
+  cfg.time_step.hertz_impact_speed_m_s = t.number("hertz_impact_speed_m_s");
+
+  MapReader n = root.map("neighbour");
+  cfg.neighbour.skin_m = n.opt_number("skin_m");
+  cfg.neighbour.sort_every = static_cast<int>(n.integer("sort_every"));
+
+  cfg.gravity = root.vec3("gravity_m_s2");
+  cfg.seed = static_cast<std::uint64_t>(root.integer("seed"));
+}
+
+// The Hertz law needs an effective modulus for every pair: at least one of its two materials must
+// be elastic (youngs_modulus_Pa > 0; 0 is a rigid material, e.g. a steel wall).
+void check_hertz(Context& ctx, const MapReader& root, const CaseConfig& cfg) {
+  if (cfg.law.normal != NormalLaw::hertz) return;
+  auto modulus = [&](const std::string& name) {
+    for (const MaterialConfig& m : cfg.materials)
+      if (m.name == name) return m.youngs_modulus_pa;
+    return 1.0;  // unknown names are reported elsewhere
+  };
+  std::vector<MapReader> pairs = root.maps("pairs");
+  for (std::size_t i = 0; i < cfg.pairs.size(); ++i) {
+    const PairConfig& p = cfg.pairs[i];
+    if (!(modulus(p.a) > 0) && !(modulus(p.b) > 0))
+      ctx.add(pairs[i].at("materials"), pairs[i].path("materials"),
+              "`contact.normal: hertz` needs `youngs_modulus_Pa` > 0 on `" + p.a + "`" +
+                  (p.a == p.b ? "" : " or `" + p.b + "`") + " (a material without one is rigid)");
+  }
+}
+
+// Slots that cannot work together (the engine refuses them too, without a line number).
+void check_law(Context& ctx, const MapReader& root, const CaseConfig& cfg) {
+  MapReader c = root.map("contact");
+  if (cfg.law.rolling != RollingLaw::none && cfg.law.tangential == TangentialLaw::none)
+    ctx.add(c.at("rolling"), c.path("rolling"),
+            "rolling resistance needs a tangential model: with `tangential: none` use `rolling: none` "
+            "(a granule without tangential friction slides instead of rolling)");
+}
+
+// Every granule material needs a pair with every granule material and every wall material: without
+// one, those granules would pass through each other or through the wall.
+void check_pairs_cover(Context& ctx, const MapReader& root, const CaseConfig& cfg) {
+  auto has_pair = [&](const std::string& a, const std::string& b) {
+    for (const PairConfig& p : cfg.pairs)
+      if ((p.a == a && p.b == b) || (p.a == b && p.b == a)) return true;
+    return false;
+  };
+  auto missing = [&](const std::string& a, const std::string& b) {
+    return "no contact pair for `" + a + "`-`" + b + "`: add `- {materials: [" + a + ", " + b +
+           "], ...}` to `pairs`";
+  };
+  std::vector<MapReader> sources = root.maps("sources"), walls = root.maps("walls");
+  std::set<std::pair<std::string, std::string>> reported;
+  const std::vector<std::string> known = material_names(cfg);
+  auto is_known = [&](const std::string& m) { return std::find(known.begin(), known.end(), m) != known.end(); };
+  auto report = [&](const std::string& a, const std::string& b, const MapReader& at) {
+    auto key = std::minmax(a, b);
+    if (!is_known(a) || !is_known(b)) return;  // reported as unknown names
+    if (has_pair(a, b) || !reported.insert({key.first, key.second}).second) return;
+    ctx.add(at.at("material"), at.path("material"), missing(a, b));
+  };
+  for (std::size_t i = 0; i < cfg.sources.size(); ++i) {
+    for (std::size_t j = 0; j <= i; ++j) report(cfg.sources[j].material, cfg.sources[i].material, sources[i]);
+    for (std::size_t w = 0; w < cfg.walls.size(); ++w) report(cfg.sources[i].material, cfg.walls[w].material, walls[w]);
+  }
+}
+
+CaseConfig parse_root(const YAML::Node& doc, const std::string& name, const std::string& base_dir) {
+  // Schema check: types, ranges, keys
+  std::vector<CaseProblem> problems;
+  if (doc.IsNull() || !doc.IsDefined()) throw CaseError({{name, 0, 0, "", "the case file is empty"}});
+  validate_node(doc, case_schema(), name, "", problems);
+  if (!problems.empty()) throw CaseError(problems);
+
+  // Fill the config, with the semantic checks
+  Context ctx{name, fs::absolute(fs::path(base_dir.empty() ? "." : base_dir)).lexically_normal().string(), {}};
+  MapReader root(doc, case_schema(), "", {});
+  CaseConfig cfg;
+  cfg.file = name;
+  read_run_control(ctx, root, cfg);
+  read_materials(ctx, root, cfg);
+  read_contact(root, cfg);
+  read_pairs(ctx, root, cfg);
+  read_sieve(ctx, root, cfg);
+  read_domain(ctx, root, cfg);
+  std::vector<std::string> source_names;
+  read_sources(ctx, root, cfg, source_names);
+  read_walls(ctx, root, cfg);
+  read_stages(ctx, root, cfg, source_names);
+  check_law(ctx, root, cfg);
+  check_hertz(ctx, root, cfg);
+  check_pairs_cover(ctx, root, cfg);
+  if (!ctx.problems.empty()) throw CaseError(ctx.problems);
+  return cfg;
+}
+
+}  // namespace
+
+CaseConfig load_case_from_string(const std::string& yaml, const std::string& name_for_messages,
+                                 const std::string& base_dir) {
+  std::vector<YAML::Node> docs;
+  try {
+    docs = YAML::LoadAll(yaml);
+  } catch (const YAML::Exception& e) {
+    int line = e.mark.is_null() ? 0 : e.mark.line + 1, col = e.mark.is_null() ? 0 : e.mark.column + 1;
+    throw CaseError({{name_for_messages, line, col, "", "YAML syntax error: " + e.msg}});
+  }
+  // One document: a second one would be silently ignored otherwise
+  if (docs.size() > 1) {
+    Where w = where(docs[1]);
+    throw CaseError({{name_for_messages, w.line, w.column, "",
+                      "the file holds " + std::to_string(docs.size()) + " YAML documents (`---`); a case is one"}});
+  }
+  return parse_root(docs.empty() ? YAML::Node() : docs[0], name_for_messages, base_dir);
+}
+
+CaseConfig load_case(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    int err = errno;
+    throw CaseError({{path, 0, 0, "", std::string("cannot read the case file: ") + std::strerror(err)}});
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  fs::path folder = fs::absolute(fs::path(path)).parent_path();
+  return load_case_from_string(text.str(), path, folder.string());
+}
+
+}  // namespace tiledem
