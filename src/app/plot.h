@@ -1,0 +1,66 @@
+// PNG plots through gnuplot (Debian's gnuplot-nox: the pngcairo terminal, or png when cairo is
+// missing). C++ writes a gnuplot script and the data, runs `gnuplot SCRIPT` without a shell, and
+// publishes the PNG atomically. Line plots of CSV columns (kinetic energy vs time, punch force vs
+// displacement) and heat maps of 2-D arrays (a density map of the filled die).
+#pragma once
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tiledem {
+
+// Any failure to make a plot: gnuplot missing (the message says so and how to install it), a
+// column that is not there, gnuplot's own error output.
+class PlotError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PlotOptions {
+  std::string gnuplot = "gnuplot";  // the executable, looked up on PATH when it has no '/'
+  int width_px = 1000, height_px = 700;
+};
+
+// A line plot of columns of a CSV file (as CsvWriter writes it: a header of names with unit
+// suffixes).
+struct LinePlot {
+  std::string csv_path;
+  std::string x_column;                // e.g. "t_s"
+  std::vector<std::string> y_columns;  // e.g. {"kinetic_energy_J"}
+  std::string title;
+  std::string x_label, y_label;        // empty: from the column names ("kinetic energy (J)")
+  bool log_y = false;
+};
+
+// A heat map of values on a regular 2-D grid: value(ix, iy) = values[iy * nx + ix] for the cell
+// centred at (x_min + (ix + 0.5) dx, y_min + (iy + 0.5) dy), dx = (x_max - x_min) / nx. Non-finite
+// values are cells without data (drawn blank).
+struct HeatMap {
+  std::vector<double> values;
+  int nx = 0, ny = 0;
+  double x_min = 0, x_max = 1, y_min = 0, y_max = 1;  // extent, in the units of the labels (m)
+  std::string title, x_label = "x (m)", y_label = "y (m)", value_label;
+};
+
+// Draw `plot` to the PNG `png_path`. Throws PlotError (columns missing, gnuplot missing or failing)
+// or OutputError (files).
+void plot_csv_columns(const LinePlot& plot, const std::string& png_path, const PlotOptions& options = {});
+
+// Draw `map` to the PNG `png_path`, cells as rectangles, equal scales on both axes. Throws
+// PlotError or OutputError.
+void plot_heat_map(const HeatMap& map, const std::string& png_path, const PlotOptions& options = {});
+
+// Whether `gnuplot` (an executable name or path) runs; its version line in `version` when given.
+bool gnuplot_available(const std::string& gnuplot = "gnuplot", std::string* version = nullptr);
+
+// An axis label from a column name: "kinetic_energy_J" -> "kinetic energy (J)", "t_s" -> "t (s)".
+std::string label_from_column(const std::string& column);
+
+// A gnuplot single-quoted string literal of `s` (quotes doubled).
+std::string gnuplot_quote(const std::string& s);
+
+// The gnuplot script for a line plot: data from `csv_path`, columns 1-based, output `png_path`.
+std::string line_plot_script(const LinePlot& plot, std::size_t x_index, const std::vector<std::size_t>& y_indices,
+                             const std::string& png_path, const PlotOptions& options);
+
+}  // namespace tiledem
