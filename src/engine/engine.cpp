@@ -129,6 +129,7 @@ void Engine::integrate_first(double& max_d2) {
   const std::int64_t n = (std::int64_t)p_.size();
   const double dt = s_.dt, hdt = 0.5 * s_.dt;
   const Vec3 g = s_.gravity;
+  const double gamma = s_.background_damping;
   Vec3* x = p_.x.data(); Vec3* v = p_.v.data(); Vec3* w = p_.w.data();
   Vec3* f = p_.f.data(); Vec3* t = p_.t.data();
   const double* im = p_.inv_mass.data(); const double* ii = p_.inv_inertia.data();
@@ -142,8 +143,8 @@ void Engine::integrate_first(double& max_d2) {
     v[i] += (hdt * im[i]) * f[i];
     w[i] += (hdt * ii[i]) * t[i];
     x[i] += dt * v[i];
-    // Reset forces to gravity for the coming force pass
-    f[i] = im[i] > 0 ? g / im[i] : Vec3{};
+    // Reset forces to gravity (and the optional background drag) for the coming force pass
+    f[i] = im[i] > 0 ? (g - gamma * v[i]) / im[i] : Vec3{};
     t[i] = Vec3{};
     z[i] = 0;
     if (have_build) {

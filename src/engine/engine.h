@@ -3,6 +3,7 @@
 // number of threads.
 #pragma once
 #include <cstdint>
+#include <iosfwd>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -26,6 +27,8 @@ struct EngineSettings {
   double dt = 0;                         // time step, s (set with Engine::set_time_step)
   double skin = 0;                       // Verlet skin, m
   Vec3 gravity{0, 0, -9.81};             // m/s^2
+  double background_damping = 0;         // viscous drag F = -m gamma v on every granule, gamma in 1/s
+                                         // (settling only; 0 for physics)
   Vec3 domain_lo{-1, -1, -1};            // granules outside [domain_lo, domain_hi] are removed, m
   Vec3 domain_hi{1, 1, 1};
 };
@@ -49,6 +52,11 @@ class Engine {
   Particles& particles() { return p_; }
   const Particles& particles() const { return p_; }
   const ContactModel& model() const { return model_; }
+  // Change pair coefficients during a run (protocol sweeps, soft settling). Call set_time_step
+  // afterwards: the stability limit depends on them.
+  void set_pair_coeffs(int mat_a, int mat_b, const PairCoeffs& c) { model_.set_pair(mat_a, mat_b, c); }
+  void set_gravity(const Vec3& g) { s_.gravity = g; }
+  void set_background_damping(double gamma_per_s) { s_.background_damping = gamma_per_s; }
   // Add a wall; returns its index. Walls are queried with the granule-wall pair of materials.
   int add_wall(std::unique_ptr<Wall> w);
   std::vector<std::unique_ptr<Wall>>& walls() { return walls_; }
@@ -85,6 +93,12 @@ class Engine {
   const NeighbourList& neighbours() const { return nl_; }
   const EngineSettings& settings() const { return s_; }
   double skin() const { return s_.skin; }
+
+  // Whole dynamic state (granules, neighbour list and contact histories, granule-wall histories, wall
+  // poses and forces, time, counters), binary. load() expects an engine built from the same case
+  // (same materials and walls, in the same order) and continues bit-identically.
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
 
   // Remove granules whose flag is set (e.g. strike-off); keeps contact histories of the rest.
   std::size_t remove_granules(const std::vector<char>& flag);

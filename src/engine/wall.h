@@ -2,6 +2,7 @@
 // A wall is a distance query + a rigid motion + a material. Analytic planes and boxes live here;
 // mesh walls (OpenVDB distance fields) implement the same contract in mesh_wall.h.
 #pragma once
+#include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
@@ -27,6 +28,9 @@ class Wall {
   virtual bool query(const Vec3& c, double r, double range, SurfacePoint& out) const = 0;
   // Move the wall to time t (s). The default follows `motion` if one is set.
   virtual void set_time(double t);
+  // Internal state beyond the pose (servo controllers), for checkpoints.
+  virtual void save_state(std::ostream&) const {}
+  virtual void load_state(std::istream&) {}
   // Pose of the wall frame in the world frame at the last set_time().
   const RigidState& state() const { return state_; }
   // Largest speed of any wall point within `radius_m` of the wall origin, m/s (for the time-step check).
@@ -48,6 +52,7 @@ class Wall {
     return state_.velocity + cross(state_.angular_velocity, p - state_.position);
   }
   RigidState state_;
+  friend class Engine;  // restores state_ from checkpoints
 };
 
 // Infinite plane through `point` (wall frame) with unit normal `normal` (wall frame) pointing to the

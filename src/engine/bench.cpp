@@ -1,0 +1,182 @@
+#include "bench.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "engine.h"
+#include "insertion.h"
+
+namespace tiledem {
+
+namespace {
+
+// The reference bed (LAMMPS gran/hooke/history setup): spheres of 1 mm +- 5 %, 2000 kg/m^3,
+// k_n = 13548 N/m, k_t = 2/7 k_n, e = 0.5, mu = 0.5, dt = 1 us, in a 40 x 40 mm box with frictional
+// walls, Verlet skin 0.1 mm. Larger beds keep the height and widen the box.
+constexpr double kDiameter = 1e-3, kDensity = 2000, kKn = 13548, kDt = 1e-6, kSkin = 0.1e-3;
+constexpr double kRefGranules = 50544, kRefSide = 40e-3;
+
+Engine make_bench_engine(std::int64_t n, bool rolling, double& side) {
+  ContactLawConfig law;
+  law.rolling = rolling ? RollingLaw::epsd : RollingLaw::none;
+  PairCoeffs c;
+  c.kn = kKn;
+  c.kt_over_kn = 2.0 / 7.0;
+  c.zeta = ContactModel::restitution_to_zeta(0.5);
+  c.mu = 0.5;
+  c.mu_r = rolling ? 0.1 : 0.0;
+  c.zeta_r = rolling ? 0.3 : 0.0;
+  ContactModel m = ContactModel::single(law, c, kDensity);
+  int wall = m.add_material("wall", 0);
+  m.set_pair(0, wall, c);
+  side = kRefSide * std::sqrt(n / kRefGranules);
+  EngineSettings s;
+  s.skin = kSkin;
+  s.domain_lo = {-0.01, -0.01, -0.01};
+  s.domain_hi = {side + 0.01, side + 0.01, 0.5};
+  Engine eng(std::move(m), s);
+  add_box_walls(eng.walls(), {0, 0, 0}, {side, side, 1.0}, wall, "box_", true);
+  eng.invalidate();
+  return eng;
+}
+
+std::string cache_path(const BenchOptions& o) {
+  std::string dir = o.cache_dir;
+  if (dir.empty()) {
+    const char* x = std::getenv("XDG_CACHE_HOME");
+    const char* h = std::getenv("HOME");
+    dir = x ? std::string(x) + "/tiledem" : std::string(h ? h : ".") + "/.cache/tiledem";
+  }
+  std::filesystem::create_directories(dir);
+  return dir + "/bench-bed-" + std::to_string(o.granules) + (o.rolling ? "-rolling" : "") + "-v1.state";
+}
+
+// Pour and settle with the real stiffness: random insertion at solid fraction 0.25 with a downward
+// velocity of 1 m/s (the fall takes ~30 ms instead of ~90 ms; impacts stay below 1.5 m/s, overlaps
+// below 2 % of the radius), then a rest under a background drag, then free.
+void settle(Engine& eng, std::int64_t n, double side, bool verbose) {
+  SieveCurve sc;
+  sc.size_m = {0.95 * kDiameter, 1.05 * kDiameter};
+  sc.passing = {0.0, 1.0};
+  SieveSampler sizes(sc, "bench");
+  double vol = n * M_PI / 6 * kDiameter * kDiameter * kDiameter;
+  InsertRequest req;
+  req.lo = {0, 0, 0};
+  req.hi = {side, side, vol / 0.25 / (side * side)};
+  req.count = n;
+  req.max_packing = 0.3;
+  req.attempts_per_granule = 1000;
+  req.velocity = {0, 0, -1.0};
+  std::mt19937_64 rng(2026);
+  InsertResult r = insert_random(eng, sizes, req, rng);
+  if (verbose) std::fprintf(stderr, "bench: inserted %lld granules, settling (once; the bed is cached)\n", (long long)r.inserted);
+  auto phase = [&](const char* name, double gamma, double dt, int blocks) {
+    eng.set_background_damping(gamma);
+    eng.set_time_step(dt);
+    for (int k = 0; k < blocks; ++k) {
+      eng.run(2500);
+      if (verbose)
+        std::fprintf(stderr, "  %s: t = %.3f s, contacts/granule %.2f, KE %.3g J\n", name, eng.time(),
+                     eng.mean_coordination(), eng.kinetic_energy());
+    }
+  };
+  phase("fall", 0, 2 * kDt, 6);
+  phase("rest (drag 50/s)", 50, kDt, 4);
+  phase("free", 0, kDt, 2);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+}  // namespace
+
+BenchReport run_bench(const BenchOptions& opt) {
+  BenchReport rep;
+  double side;
+  Engine eng = make_bench_engine(opt.granules, opt.rolling, side);
+  std::string path = cache_path(opt);
+  bool loaded = false;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (in) {
+      try {
+        eng.load(in);
+        loaded = true;
+      } catch (const std::exception& e) {
+        if (opt.verbose) std::fprintf(stderr, "bench: cached bed %s unusable (%s), rebuilding\n", path.c_str(), e.what());
+        eng = make_bench_engine(opt.granules, opt.rolling, side);
+      }
+    }
+  }
+  if (!loaded) {
+    double t0 = omp_get_wtime();
+    settle(eng, opt.granules, side, opt.verbose);
+    rep.settle_seconds = omp_get_wtime() - t0;
+    std::string tmp = path + ".tmp";
+    {
+      std::ofstream out(tmp, std::ios::binary);
+      eng.save(out);
+    }
+    std::filesystem::rename(tmp, path);
+  }
+  eng.set_time_step(kDt);
+  const std::string state = [&] {
+    std::ostringstream o;
+    eng.save(o);
+    return o.str();
+  }();
+  rep.granules = (std::int64_t)eng.particles().size();
+
+  // Bed description: contacts per granule and solid fraction of the interior
+  eng.run(10);
+  rep.contacts_per_granule = eng.mean_coordination();
+  {
+    const auto& p = eng.particles();
+    double ztop = 0;
+    for (const auto& x : p.x) ztop = std::max(ztop, x.z);
+    double zc = 0.8 * ztop, margin = 3 * kDiameter, solid = 0;
+    // Solid volume in the box [margin, side - margin]^2 x [margin, zc]; spheres cut by the
+    // boundary are counted by the fraction of their centre inside (adequate at 1 mm resolution).
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3& x = p.x[i];
+      if (x.x > margin && x.x < side - margin && x.y > margin && x.y < side - margin && x.z > margin && x.z < zc)
+        solid += 4.0 / 3.0 * M_PI * std::pow(p.radius[i], 3);
+    }
+    rep.packing_fraction = solid / ((side - 2 * margin) * (side - 2 * margin) * (zc - margin));
+  }
+  rep.bytes_per_granule = (double)eng.memory_bytes() / rep.granules;
+
+  int max_threads = omp_get_max_threads();
+  for (int t : opt.threads) {
+    BenchResult br;
+    br.threads = t;
+    omp_set_num_threads(t);
+    for (int r = 0; r < opt.repeats; ++r) {
+      std::istringstream in(state);
+      eng.load(in);
+      eng.run(100);  // warm-up
+      double t0 = omp_get_wtime();
+      eng.run(opt.steps);
+      double el = omp_get_wtime() - t0;
+      br.samples.push_back((double)rep.granules * opt.steps / el);
+    }
+    br.particle_steps_per_s = median(br.samples);
+    if (opt.verbose)
+      std::fprintf(stderr, "bench: %d thread(s): %.3g particle-steps/s (median of %d)\n", t, br.particle_steps_per_s, opt.repeats);
+    rep.results.push_back(br);
+  }
+  omp_set_num_threads(max_threads);
+  return rep;
+}
+
+}  // namespace tiledem

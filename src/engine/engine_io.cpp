@@ -1,0 +1,107 @@
+// Engine::save / Engine::load: binary state for checkpoints and cached benchmark beds.
+#include <cstring>
+#include <istream>
+#include <ostream>
+
+#include "engine.h"
+
+namespace tiledem {
+
+namespace {
+
+const char kMagic[16] = "TILEDEM-STATE-1";
+
+template <class T>
+void put(std::ostream& o, const T& v) {
+  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <class T>
+void put_vec(std::ostream& o, const std::vector<T>& v) {
+  std::uint64_t n = v.size();
+  put(o, n);
+  if (n) o.write(reinterpret_cast<const char*>(v.data()), (std::streamsize)(n * sizeof(T)));
+}
+template <class T>
+void get(std::istream& i, T& v) {
+  i.read(reinterpret_cast<char*>(&v), sizeof(T));
+  if (!i) throw std::runtime_error("state file is truncated");
+}
+template <class T>
+void get_vec(std::istream& i, std::vector<T>& v) {
+  std::uint64_t n;
+  get(i, n);
+  if (n > (1ull << 36)) throw std::runtime_error("state file is corrupt (array of " + std::to_string(n) + " entries)");
+  v.resize(n);
+  if (n) i.read(reinterpret_cast<char*>(v.data()), (std::streamsize)(n * sizeof(T)));
+  if (!i) throw std::runtime_error("state file is truncated");
+}
+
+}  // namespace
+
+void Engine::save(std::ostream& o) const {
+  o.write(kMagic, sizeof kMagic);
+  put(o, (std::int32_t)model_.material_count());
+  put(o, (std::int32_t)model_.history_size());
+  put(o, (std::int32_t)walls_.size());
+  put(o, time_); put(o, steps_); put(o, removed_); put(o, next_id_); put(o, s_.dt);
+  put(o, (char)dirty_);
+  // Granules
+  put_vec(o, p_.x); put_vec(o, p_.v); put_vec(o, p_.w); put_vec(o, p_.f); put_vec(o, p_.t);
+  put_vec(o, p_.radius); put_vec(o, p_.inv_mass); put_vec(o, p_.inv_inertia);
+  put_vec(o, p_.material); put_vec(o, p_.size_class); put_vec(o, p_.id); put_vec(o, p_.coordination);
+  // Neighbour list with histories
+  put_vec(o, nl_.row); put_vec(o, nl_.nbr); put_vec(o, nl_.hist); put_vec(o, nl_.slab);
+  put(o, nl_.hist_size); put(o, nl_.builds); put(o, nl_.cell_edge);
+  put_vec(o, x_build_); put_vec(o, wall_build_); put_vec(o, wall_row_); put_vec(o, wall_cand_);
+  // Granule-wall contacts
+  put(o, (std::uint64_t)wc_prev_.size());
+  for (const auto& c : wc_prev_) {
+    put_vec(o, c.granule); put_vec(o, c.wall); put_vec(o, c.hist);
+  }
+  // Walls
+  for (const auto& w : walls_) {
+    put(o, w->state_); put(o, w->force); put(o, w->torque);
+    w->save_state(o);
+  }
+  put(o, touching_);
+  if (!o) throw std::runtime_error("could not write the state");
+}
+
+void Engine::load(std::istream& i) {
+  char magic[16];
+  i.read(magic, sizeof magic);
+  if (!i || std::memcmp(magic, kMagic, sizeof kMagic) != 0) throw std::runtime_error("not a tiledem state file");
+  std::int32_t nm, hs, nw;
+  get(i, nm); get(i, hs); get(i, nw);
+  if (nm != model_.material_count() || hs != model_.history_size() || nw != (std::int32_t)walls_.size())
+    throw std::runtime_error("state file was written by a different case (materials " + std::to_string(nm) +
+                             ", history " + std::to_string(hs) + ", walls " + std::to_string(nw) + ")");
+  char dirty;
+  get(i, time_); get(i, steps_); get(i, removed_); get(i, next_id_); get(i, s_.dt);
+  get(i, dirty);
+  dirty_ = dirty != 0;
+  get_vec(i, p_.x); get_vec(i, p_.v); get_vec(i, p_.w); get_vec(i, p_.f); get_vec(i, p_.t);
+  get_vec(i, p_.radius); get_vec(i, p_.inv_mass); get_vec(i, p_.inv_inertia);
+  get_vec(i, p_.material); get_vec(i, p_.size_class); get_vec(i, p_.id); get_vec(i, p_.coordination);
+  get_vec(i, nl_.row); get_vec(i, nl_.nbr); get_vec(i, nl_.hist); get_vec(i, nl_.slab);
+  get(i, nl_.hist_size); get(i, nl_.builds); get(i, nl_.cell_edge);
+  get_vec(i, x_build_); get_vec(i, wall_build_); get_vec(i, wall_row_); get_vec(i, wall_cand_);
+  std::uint64_t nc;
+  get(i, nc);
+  if (nc > (1ull << 32)) throw std::runtime_error("state file is corrupt");
+  wc_prev_.assign(nc, {});
+  wc_cur_.assign(nc, {});
+  for (auto& c : wc_prev_) {
+    get_vec(i, c.granule); get_vec(i, c.wall); get_vec(i, c.hist);
+  }
+  for (auto& w : walls_) {
+    get(i, w->state_); get(i, w->force); get(i, w->torque);
+    w->load_state(i);
+  }
+  get(i, touching_);
+  std::size_t n = p_.x.size();
+  if (p_.v.size() != n || p_.radius.size() != n || p_.id.size() != n || (!dirty_ && nl_.row.size() != n + 1))
+    throw std::runtime_error("state file is inconsistent");
+}
+
+}  // namespace tiledem
