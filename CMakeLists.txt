@@ -19,6 +19,9 @@ option(TILEDEM_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 # No FMA contraction: results must be the same with and without -march=native on one machine,
 # and between thread counts (see tests/engine/test_threads.cpp).
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+# sqrt() without the errno branch: values are unchanged (we never read errno), the hot loops lose a
+# compare-and-branch per square root.
+add_compile_options(-fno-math-errno)
 if(TILEDEM_NATIVE)
   add_compile_options(-march=native)
 endif()

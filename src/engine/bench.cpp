@@ -56,7 +56,7 @@ std::string cache_path(const BenchOptions& o) {
     dir = x ? std::string(x) + "/tiledem" : std::string(h ? h : ".") + "/.cache/tiledem";
   }
   std::filesystem::create_directories(dir);
-  return dir + "/bench-bed-" + std::to_string(o.granules) + (o.rolling ? "-rolling" : "") + "-v1.state";
+  return dir + "/bench-bed-" + std::to_string(o.granules) + (o.rolling ? "-rolling" : "") + "-v2.state";
 }
 
 // Pour and settle with the real stiffness: random insertion at solid fraction 0.25 with a downward
@@ -89,8 +89,42 @@ void settle(Engine& eng, std::int64_t n, double side, bool verbose) {
     }
   };
   phase("fall", 0, 2 * kDt, 6);
-  phase("rest (drag 50/s)", 50, kDt, 4);
-  phase("free", 0, kDt, 2);
+  phase("rest (drag 50/s)", 50, kDt, 8);
+  phase("free", 0, kDt, 4);
+}
+
+// Relax a bed made of copies of the base bed (fresh contacts at the seams and everywhere).
+void relax(Engine& eng, bool verbose) {
+  eng.set_time_step(kDt);
+  eng.set_background_damping(50);
+  for (int k = 0; k < 4; ++k) {
+    eng.run(1000);
+    if (verbose) std::fprintf(stderr, "  relax copies (drag 50/s): t = %.4f s, contacts/granule %.2f\n", eng.time(), eng.mean_coordination());
+  }
+  eng.set_background_damping(0);
+  eng.run(2000);
+}
+
+// Save a bed atomically.
+void save_bed(const Engine& eng, const std::string& path) {
+  std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    eng.save(out);
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+bool load_bed(Engine& eng, const std::string& path, bool verbose) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  try {
+    eng.load(in);
+    return true;
+  } catch (const std::exception& e) {
+    if (verbose) std::fprintf(stderr, "bench: cached bed %s unusable (%s), rebuilding\n", path.c_str(), e.what());
+    return false;
+  }
 }
 
 double median(std::vector<double> v) {
@@ -103,32 +137,40 @@ double median(std::vector<double> v) {
 BenchReport run_bench(const BenchOptions& opt) {
   BenchReport rep;
   double side;
-  Engine eng = make_bench_engine(opt.granules, opt.rolling, side);
-  std::string path = cache_path(opt);
-  bool loaded = false;
-  {
-    std::ifstream in(path, std::ios::binary);
-    if (in) {
-      try {
-        eng.load(in);
-        loaded = true;
-      } catch (const std::exception& e) {
-        if (opt.verbose) std::fprintf(stderr, "bench: cached bed %s unusable (%s), rebuilding\n", path.c_str(), e.what());
-        eng = make_bench_engine(opt.granules, opt.rolling, side);
-      }
-    }
+  const double t0 = omp_get_wtime();
+  // Beds up to the reference size are poured as they are; larger ones (and the rolling variant) are
+  // k x k copies of the poured reference bed, relaxed together: a 200 000-granule bed costs the same
+  // pour as the reference one.
+  const std::int64_t ref = (std::int64_t)kRefGranules;
+  const int tiles = opt.granules > ref ? (int)std::lround(std::sqrt((double)opt.granules / ref)) : 1;
+  const std::int64_t n_base = tiles > 1 || opt.rolling ? ref : opt.granules;
+  BenchOptions base_opt = opt;
+  base_opt.granules = n_base;
+  base_opt.rolling = false;
+  Engine base = make_bench_engine(n_base, false, side);
+  if (!load_bed(base, cache_path(base_opt), opt.verbose)) {
+    base = make_bench_engine(n_base, false, side);
+    settle(base, n_base, side, opt.verbose);
+    save_bed(base, cache_path(base_opt));
   }
-  if (!loaded) {
-    double t0 = omp_get_wtime();
-    settle(eng, opt.granules, side, opt.verbose);
-    rep.settle_seconds = omp_get_wtime() - t0;
-    std::string tmp = path + ".tmp";
-    {
-      std::ofstream out(tmp, std::ios::binary);
-      eng.save(out);
-    }
-    std::filesystem::rename(tmp, path);
+  Engine eng = make_bench_engine((std::int64_t)tiles * tiles * n_base, opt.rolling, side);
+  if (tiles == 1 && !opt.rolling) {
+    eng = std::move(base);
+  } else if (!load_bed(eng, cache_path(opt), opt.verbose)) {
+    eng = make_bench_engine((std::int64_t)tiles * tiles * n_base, opt.rolling, side);
+    const double base_side = side / tiles;
+    const Particles& bp = base.particles();
+    for (int tx = 0; tx < tiles; ++tx)
+      for (int ty = 0; ty < tiles; ++ty)
+        for (std::size_t i = 0; i < bp.size(); ++i)
+          eng.add_granule(bp.x[i] + Vec3{tx * base_side, ty * base_side, 0}, bp.radius[i], 0);
+    if (opt.verbose)
+      std::fprintf(stderr, "bench: %d x %d copies of the reference bed (%zu granules)%s\n", tiles, tiles,
+                   eng.particles().size(), opt.rolling ? ", rolling resistance on" : "");
+    relax(eng, opt.verbose);
+    save_bed(eng, cache_path(opt));
   }
+  rep.settle_seconds = omp_get_wtime() - t0;
   eng.set_time_step(kDt);
   const std::string state = [&] {
     std::ostringstream o;

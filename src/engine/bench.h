@@ -28,7 +28,7 @@ struct BenchReport {
   double contacts_per_granule = 0;     // touching partners (granules) per granule, mean
   double packing_fraction = 0;         // of the bed below 0.8 of its height, away from walls
   double bytes_per_granule = 0;        // engine arrays (capacity) per granule
-  double settle_seconds = 0;           // time to build the bed (0 when it came from the cache)
+  double settle_seconds = 0;           // time to build or load the bed, s
   std::vector<BenchResult> results;
 };
 

@@ -5,6 +5,7 @@
 // Each slot declares how many history doubles it needs and how far beyond touching it acts.
 // Walls use the very same kernel: the wall is a partner of infinite radius and mass.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -54,6 +55,20 @@ struct ContactOutput {
   Vec3 force;
   Vec3 torque_i, torque_j;
 };
+
+// Remove the component of a history vector along the unit normal n and restore its length: the
+// spring follows the rotation of the contact plane (LAMMPS granular_model, Luding 2008). The length
+// factor 1/sqrt(1 - x), x = (v.n)^2 / |v|^2, uses its series 1 + x/2 + 3x^2/8 below x = 1e-5 (the
+// next term, 5/16 x^3, is under 1e-15: exact to double precision), which is the usual case since the
+// normal turns by only ~omega dt per step; this keeps a square root off the hot path.
+inline void rotate_into_plane(Vec3& v, const Vec3& n) {
+  double q = dot(v, n);
+  if (q == 0.0) return;
+  double v2 = norm2(v);
+  v -= q * n;
+  double x = q * q / v2;
+  v *= x < 1e-5 ? 1.0 + x * (0.5 + 0.375 * x) : 1.0 / std::sqrt(std::max(1.0 - x, 1e-300));
+}
 
 // ---- Slots ---------------------------------------------------------------------------------------
 // Each normal slot gives the elastic force and the tangent stiffness used by damping, tangential and
@@ -129,12 +144,7 @@ struct TangentialSpringCoulomb {
   static inline Vec3 eval(const PairCoeffs& c, const ContactInput& in, double k, double fn_abs, double* h) {
     Vec3 xi{h[0], h[1], h[2]};
     // Rotate the spring into the tangent plane, keeping its length
-    double xi2 = norm2(xi);
-    if (xi2 > 0) {
-      xi -= dot(xi, in.n) * in.n;
-      double p2 = norm2(xi);
-      if (p2 > 0) xi *= std::sqrt(xi2 / p2);
-    }
+    rotate_into_plane(xi, in.n);
     // Advance with the tangential sliding velocity
     Vec3 vt = in.vrel - dot(in.vrel, in.n) * in.n;
     xi += vt * in.dt;
@@ -167,12 +177,7 @@ struct RollingEPSD {
   static constexpr int history = 3;
   static inline Vec3 eval(const PairCoeffs& c, const ContactInput& in, double k, double fn_el, double* h) {
     Vec3 m{h[0], h[1], h[2]};
-    double m2 = norm2(m);
-    if (m2 > 0) {
-      m -= dot(m, in.n) * in.n;
-      double p2 = norm2(m);
-      if (p2 > 0) m *= std::sqrt(m2 / p2);
-    }
+    rotate_into_plane(m, in.n);
     Vec3 wr = in.wrel - dot(in.wrel, in.n) * in.n;  // rolling part (twisting excluded)
     double kr = 2.25 * k * c.mu_r * c.mu_r * in.r_eff * in.r_eff;
     m -= kr * in.dt * wr;

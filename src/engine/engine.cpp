@@ -137,7 +137,7 @@ void Engine::integrate_first(double& max_d2) {
   const F3* xb = x_build_.data();
   const bool have_build = x_build_.size() == p_.size();
   double m2 = 0;
-#pragma omp parallel for schedule(static) reduction(max : m2)
+#pragma omp parallel for schedule(static) reduction(max : m2) if (p_.size() >= kParallelMin)
   for (std::int64_t i = 0; i < n; ++i) {
     // Half kick and drift (velocity Verlet)
     v[i] += (hdt * im[i]) * f[i];
@@ -217,6 +217,9 @@ void Engine::rebuild() {
   wall_build_.clear();
   for (auto& w : walls_) wall_build_.push_back(w->state());
   update_wall_candidates();
+  single_granule_material_ = p_.size() ? p_.material[0] : -1;
+  for (std::int32_t m : p_.material)
+    if (m != single_granule_material_) { single_granule_material_ = -1; break; }
   dirty_ = false;
 }
 
@@ -260,7 +263,7 @@ void Engine::update_wall_candidates() {
   const double range = s_.skin + model_.range();
   const int nw = (int)walls_.size();
   wall_row_.assign(n + 1, 0);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
   for (std::int64_t i = 0; i < n; ++i) {
     SurfacePoint sp;
     int c = 0;
@@ -269,7 +272,7 @@ void Engine::update_wall_candidates() {
   }
   for (std::int64_t i = 0; i < n; ++i) wall_row_[i + 1] += wall_row_[i];
   wall_cand_.resize(wall_row_[n]);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
   for (std::int64_t i = 0; i < n; ++i) {
     SurfacePoint sp;
     std::int32_t k = wall_row_[i];
@@ -301,10 +304,11 @@ void Engine::pair_forces_t() {
   const std::int32_t* slab = nl_.slab.data();
   const int nslab = (int)nl_.slab.size() - 1;
   const double dt = s_.dt;
-  const bool one_material = model_.material_count() == 1;
-  const PairCoeffs c0 = one_material ? model_.coeffs(0, 0) : PairCoeffs{};
+  // One granule material (the usual case): its pair coefficients are loaded once
+  const bool one_material = single_granule_material_ >= 0;
+  const PairCoeffs c0 = one_material ? model_.coeffs(single_granule_material_, single_granule_material_) : PairCoeffs{};
   std::size_t touching = 0;
-#pragma omp parallel reduction(+ : touching)
+#pragma omp parallel reduction(+ : touching) if (p_.size() >= kParallelMin)
   for (int phase = 0; phase < 2; ++phase) {
     // Even slabs, then odd slabs: concurrent slabs never share a granule (see neighbor.h)
     const int nq = (nslab - phase + 1) / 2;
@@ -379,7 +383,7 @@ void Engine::wall_forces_t() {
   const double dt = s_.dt, hdt = 0.5 * s_.dt;
   std::vector<int> wmat(nw);
   for (int w = 0; w < nw; ++w) wmat[w] = walls_[w]->material;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
   for (std::int64_t c = 0; c < nchunk; ++c) {
     WallContacts& cur = wc_cur_[c];
     const WallContacts& prev = wc_prev_[c];
@@ -450,7 +454,7 @@ double Engine::kinetic_energy() const {
   const std::int64_t n = (std::int64_t)p_.size();
   const std::int64_t nchunk = (n + kChunk - 1) / kChunk;
   std::vector<double> part(nchunk, 0.0);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
   for (std::int64_t c = 0; c < nchunk; ++c) {
     double s = 0;
     for (std::int64_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {

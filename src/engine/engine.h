@@ -135,6 +135,9 @@ class Engine {
   std::vector<WallContacts> wc_cur_, wc_prev_;
   void remap_wall_contacts(const std::vector<std::int64_t>& old_to_new);
   static constexpr int kChunk = 2048;
+  // Below this many granules the loops run on one thread: forking costs more than it saves (and the
+  // results are the same either way).
+  static constexpr std::size_t kParallelMin = 1024;
 
   double time_ = 0;
   double impact_speed_ = 1.0;
@@ -143,6 +146,7 @@ class Engine {
   std::int64_t removed_ = 0;
   std::size_t touching_ = 0;
   bool dirty_ = true;
+  int single_granule_material_ = -1;  // the material of every granule, or -1 (set at list builds)
   EngineTimers timers_;
 };
 

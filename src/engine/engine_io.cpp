@@ -100,6 +100,9 @@ void Engine::load(std::istream& i) {
   }
   get(i, touching_);
   std::size_t n = p_.x.size();
+  single_granule_material_ = n ? p_.material[0] : -1;
+  for (std::int32_t m : p_.material)
+    if (m != single_granule_material_) { single_granule_material_ = -1; break; }
   if (p_.v.size() != n || p_.radius.size() != n || p_.id.size() != n || (!dirty_ && nl_.row.size() != n + 1))
     throw std::runtime_error("state file is inconsistent");
 }

@@ -160,7 +160,7 @@ void NeighbourList::find_pairs(const Particles& p, double extra, std::vector<std
   // Candidate pairs (a < b), gathered per thread, then put in CSR order
   int nt = omp_get_max_threads();
   std::vector<std::vector<std::uint64_t>> found(nt);
-#pragma omp parallel
+#pragma omp parallel if (n >= 1024)
   {
     auto& out = found[omp_get_thread_num()];
 #pragma omp for schedule(static)
@@ -199,7 +199,7 @@ void NeighbourList::find_pairs(const Particles& p, double extra, std::vector<std
   std::vector<std::int32_t> pos(new_row.begin(), new_row.end() - 1);
   for (auto& f : found)
     for (auto v : f) new_nbr[pos[v >> 32]++] = (std::int32_t)(v & 0xffffffffu);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 1024)
   for (std::int64_t i = 0; i < (std::int64_t)n; ++i) std::sort(new_nbr.begin() + new_row[i], new_nbr.begin() + new_row[i + 1]);
 }
 

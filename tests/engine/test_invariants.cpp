@@ -148,7 +148,7 @@ TEST_CASE("neighbour list finds every pair of a polydisperse bed (size ratio 5)"
   for (std::uint64_t seed : {21u, 22u}) {
     INFO("seed = " << seed);
     Engine eng = random_cloud(seed, 3000, 5.0, law(), 0.5, 0.5);
-    eng.run(200);
+    eng.run(1500);  // the cloud is compressing: many contacts of all size combinations
     const auto& p = eng.particles();
     const auto& nl = eng.neighbours();
     std::set<std::pair<int, int>> listed;
@@ -156,16 +156,20 @@ TEST_CASE("neighbour list finds every pair of a polydisperse bed (size ratio 5)"
       for (int k = nl.row[i]; k < nl.row[i + 1]; ++k) listed.insert({(int)i, nl.nbr[k]});
     // Brute force: every pair within r_i + r_j + skin at the last build is listed. Since then granules
     // moved by < skin/2, so every pair within r_i + r_j (touching) now is listed.
-    std::size_t touching = 0;
+    std::size_t touching = 0, missing = 0;
     for (std::size_t i = 0; i < p.size(); ++i)
       for (std::size_t j = i + 1; j < p.size(); ++j) {
         double s = p.radius[i] + p.radius[j];
         if (norm2(p.x[i] - p.x[j]) < s * s) {
           ++touching;
-          INFO("pair " << i << " " << j);
-          CHECK(listed.count({(int)i, (int)j}) == 1);
+          if (!listed.count({(int)i, (int)j})) {
+            ++missing;
+            UNSCOPED_INFO("missing pair " << i << " " << j);
+          }
         }
       }
+    REQUIRE(touching > 100);  // enough contacts of all size combinations to exercise the levels
+    CHECK(missing == 0);
     CHECK(touching == eng.contacts());
   }
 }
