@@ -1,0 +1,102 @@
+#include "servo.h"
+
+#include <cmath>
+#include <istream>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+
+#include "contact_model.h"
+
+namespace tiledem {
+
+namespace {
+
+template <class T>
+void put(std::ostream& o, const T& v) {
+  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <class T>
+void get(std::istream& i, T& v) {
+  i.read(reinterpret_cast<char*>(&v), sizeof(T));
+  if (!i) throw std::runtime_error("checkpoint is truncated (servo state)");
+}
+
+}  // namespace
+
+ServoController::ServoController(const ServoSettings& s, const std::string& wall_name) : set_(s) {
+  const std::string where = "wall '" + wall_name + "': servo motion: ";
+  double n = norm(s.direction);
+  if (!(n > 0) || !std::isfinite(n)) throw ConfigError(where + "`direction` must be a non-zero vector");
+  set_.direction = s.direction / n;
+  if (!(s.speed_m_s > 0) || !std::isfinite(s.speed_m_s)) throw ConfigError(where + "`speed_m_s` must be > 0");
+  if (!(s.target_low < s.target_high)) throw ConfigError(where + "the low target must be below the high target");
+  if (s.cycles < 1) throw ConfigError(where + "`cycles` must be >= 1");
+}
+
+double ServoController::load(const Vec3& force) const {
+  double f = -dot(force, set_.direction);
+  return set_.pressure_area_m2 > 0 ? f / set_.pressure_area_m2 : f;
+}
+
+RigidState ServoController::pose(double s, double v) const {
+  RigidState r;
+  r.position = s * set_.direction;
+  r.velocity = v * set_.direction;
+  return r;
+}
+
+RigidState ServoController::advance(double t, bool active, const Vec3& force) {
+  if (!started_) {
+    t_last_ = t;
+    started_ = true;
+  }
+  if (!(t > t_last_)) return pose(s_, active ? v_ : 0.0);
+  const double dt = t - t_last_;
+  t_last_ = t;
+  if (!active) {
+    v_ = 0;
+    return pose(s_, 0.0);
+  }
+
+  // Reverse on the load of the previous step, then move over [t_last, t]
+  const double L = load(force);
+  if (L > peak_) peak_ = L;
+  if (phase_ == Phase::advancing && L >= set_.target_high) {
+    phase_ = Phase::retreating;
+  } else if (phase_ == Phase::retreating && L <= set_.target_low) {
+    ++cycles_done_;
+    phase_ = cycles_done_ >= set_.cycles ? Phase::finished : Phase::advancing;
+  }
+  v_ = phase_ == Phase::advancing ? set_.speed_m_s : phase_ == Phase::retreating ? -set_.speed_m_s : 0.0;
+  s_ += v_ * dt;
+  return pose(s_, v_);
+}
+
+void ServoController::save(std::ostream& o) const {
+  put(o, static_cast<std::int32_t>(phase_));
+  put(o, static_cast<std::int32_t>(cycles_done_));
+  put(o, s_);
+  put(o, v_);
+  put(o, t_last_);
+  put(o, static_cast<char>(started_));
+  put(o, peak_);
+}
+
+void ServoController::load(std::istream& i) {
+  std::int32_t phase, cycles;
+  char started;
+  get(i, phase);
+  get(i, cycles);
+  get(i, s_);
+  get(i, v_);
+  get(i, t_last_);
+  get(i, started);
+  get(i, peak_);
+  if (phase < 0 || phase > 2 || cycles < 0) throw std::runtime_error("checkpoint is corrupt (servo state)");
+  phase_ = static_cast<Phase>(phase);
+  cycles_done_ = cycles;
+  started_ = started != 0;
+}
+
+}  // namespace tiledem

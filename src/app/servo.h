@@ -1,0 +1,74 @@
+// Servo walls: a punch that moves at a set speed until the load on it reaches a target, then reverses
+// between two targets for a number of compression-decompression cycles (the press cycles of the paper).
+// The controller is plain logic on (time, wall force) -> pose, so it is tested without an engine;
+// DrivenWall (walls_from_case.h) feeds it the force the engine put on the wall at the previous step and
+// saves its state in checkpoints.
+#pragma once
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+
+#include "motion.h"
+#include "vec3.h"
+
+namespace tiledem {
+
+// What a servo does, from the case's `motion: {kind: servo, ...}` (MotionConfig).
+struct ServoSettings {
+  Vec3 direction{0, 0, -1};   // unit direction of advance (into the bed), world frame
+  double speed_m_s = 0;       // travel speed in both directions, m/s (> 0)
+  double target_high = 0;     // reverse to retreat when the load reaches this: N, or Pa with an area
+  double target_low = 0;      // reverse to advance when the load falls to this (< target_high)
+  int cycles = 1;             // high-low cycles; after the last one the wall stops (>= 1)
+  double pressure_area_m2 = 0;  // > 0: the load is a mean pressure, force / area (targets in Pa)
+};
+
+// The servo's state machine. Advancing: the wall moves along +direction at speed_m_s until the load
+// reaches target_high; retreating: along -direction until the load drops to target_low, which ends one
+// cycle; after `cycles` cycles it stops where it is. The load is the force the granules put on the wall
+// against its advance, dot(F, -direction) in N (divided by pressure_area_m2 for Pa). Position and
+// velocity are consistent: the displacement is piecewise linear in time with the reported velocity.
+class ServoController {
+ public:
+  enum class Phase : std::int32_t { advancing = 0, retreating = 1, finished = 2 };
+
+  // Throws ConfigError (naming `wall_name`) for a zero direction, speed <= 0, target_low >= target_high
+  // or cycles < 1.
+  ServoController(const ServoSettings& s, const std::string& wall_name);
+
+  // The pose at time t (s) given the total force F (N, world frame) on the wall at the previous step.
+  // While `active`, the wall moves over [t_last, t] at the velocity chosen from F at t_last (reversing
+  // first when a target was reached); while not active it holds its displacement with zero velocity.
+  // Calls with a t not later than the previous one change nothing.
+  RigidState advance(double t, bool active, const Vec3& force);
+
+  // Load measured from a wall force F (N): dot(F, -direction), divided by the pressure area when set
+  // (N or Pa).
+  double load(const Vec3& force) const;
+
+  Phase phase() const { return phase_; }
+  bool finished() const { return phase_ == Phase::finished; }
+  int cycles_done() const { return cycles_done_; }
+  double displacement_m() const { return s_; }   // travel along +direction since the start, m
+  double peak_load() const { return peak_; }     // largest load seen while active (N or Pa)
+  const ServoSettings& settings() const { return set_; }
+
+  // The pose for a displacement s (m) along the direction, at velocity v (m/s) along it.
+  RigidState pose(double s, double v) const;
+
+  // State for checkpoints (binary, host byte order); load() restores exactly what save() wrote.
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
+
+ private:
+  ServoSettings set_;
+  Phase phase_ = Phase::advancing;
+  int cycles_done_ = 0;
+  double s_ = 0;          // displacement along direction, m
+  double v_ = 0;          // velocity along direction over the last interval, m/s
+  double t_last_ = 0;     // time of the last advance(), s
+  bool started_ = false;  // t_last_ is set
+  double peak_ = 0;
+};
+
+}  // namespace tiledem
