@@ -1,7 +1,251 @@
-// tiledem command line.
-#include <cstdio>
+// tiledem command line: run a case, check a mesh, build a distance field, benchmark, print the schema.
+// Exit status: 0 success, 1 a mesh refused by `mesh check`/`mesh sdf` or an internal error, 2 bad input
+// (case file, configuration, mesh, command line), 3 the run blew up, 4 an output could not be written,
+// 130 interrupted (a checkpoint was written).
+#include <omp.h>
 
-int main() {
-  std::puts("tiledem 0.1.0");
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "bench.h"
+#include "distance_field.h"
+#include "mesh.h"
+#include "mesh_check.h"
+#include "mesh_io.h"
+#include "runner.h"
+#include "schema.h"
+
+namespace {
+
+using namespace tiledem;
+
+const char* kFooter = R"(Examples:
+  tiledem run cases/default.yaml                  pour, settle and strike off a small die (about a minute)
+  tiledem run cases/examples/pour_box.yaml --out out/pour --threads 2
+  tiledem run cases/examples/pour_box.yaml --out out/pour --restart
+                                                  continue from out/pour/checkpoint.state
+  tiledem mesh check assets/meshes/cylinder_die.stl
+  tiledem mesh check plate_mm.stl --shell --scale 0.001
+  tiledem mesh sdf assets/meshes/cylinder_die.stl --voxel 0.0002 --band 6
+  tiledem bench --granules 20000 --steps 1000 --threads 1,2
+  tiledem schema > docs/case-file.md
+
+Exit status: 0 success, 1 mesh refused or internal error, 2 bad input, 3 the run blew up,
+4 an output could not be written, 130 interrupted (continue with --restart).)";
+
+int cmd_mesh_check(const std::string& file, bool shell, double scale) {
+  try {
+    MeshPlacement pl;
+    pl.scale = scale;
+    TriMesh mesh = load_mesh(file, pl);
+    MeshCheckOptions opt;
+    opt.shell = shell;
+    MeshReport rep = check_and_repair(mesh, opt);
+    std::cout << rep.to_text();
+    if (!rep.to_text().empty() && rep.to_text().back() != '\n') std::cout << "\n";
+    return 0;
+  } catch (const MeshError& e) {
+    std::cerr << "refused: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+int cmd_mesh_sdf(const std::string& file, double voxel, double band, const std::string& cache, bool shell,
+                 double thickness, double scale) {
+  try {
+    MeshPlacement pl;
+    pl.scale = scale;
+    TriMesh mesh = load_mesh(file, pl);
+    MeshCheckOptions copt;
+    copt.shell = shell;
+    MeshReport rep = check_and_repair(mesh, copt);
+    for (const std::string& r : rep.repairs) std::cout << "repaired: " << r << "\n";
+    SdfOptions opt;
+    opt.voxel_m = voxel;
+    opt.half_band_voxels = band;
+    opt.shell = shell;
+    opt.thickness_m = thickness;
+    const std::string dir = cache.empty() ? default_sdf_cache_dir(".") : cache;
+    bool from_cache = false;
+    std::string warning;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto field = DistanceField::build_or_load(mesh, opt, dir, &from_cache, &warning);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!warning.empty()) std::cerr << "warning: " << warning << "\n";
+    Vec3 lo, hi;
+    field->bounds(lo, hi);
+    std::printf("%s: %zu triangles, %s\n", file.c_str(), mesh.triangles.size(), shell ? "shell" : "closed");
+    std::printf("distance field: voxel %.4g m, band %.3g voxels (%.4g m usable from the surface)\n", voxel, band,
+                field->half_band_m());
+    std::printf("%s in %.3f s (%s)\n", from_cache ? "read from the cache" : "built", secs,
+                (std::filesystem::path(dir) / DistanceField::cache_file_name(mesh, opt)).string().c_str());
+    std::printf("active voxels: %llu\nmemory: %.2f MiB (%.1f bytes per active voxel)\n",
+                static_cast<unsigned long long>(field->active_voxels()), field->memory_bytes() / 1048576.0,
+                field->active_voxels() ? double(field->memory_bytes()) / double(field->active_voxels()) : 0.0);
+    std::printf("bounds: (%.4g, %.4g, %.4g) .. (%.4g, %.4g, %.4g) m\n", lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
+    return 0;
+  } catch (const MeshError& e) {
+    std::cerr << "refused: " << e.what() << "\n";
+    return 1;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "tiledem: error: " << e.what() << "\n";
+    return 2;
+  }
+}
+
+int cmd_bench(std::int64_t granules, std::int64_t steps, bool rolling, const std::vector<int>& threads, int repeats) {
+  BenchOptions o;
+  o.granules = granules;
+  o.steps = steps;
+  o.rolling = rolling;
+  o.repeats = repeats;
+  if (!threads.empty()) o.threads = threads;
+  for (int t : o.threads)
+    if (t < 1) {
+      std::cerr << "tiledem: error: --threads: thread counts must be >= 1\n";
+      return 2;
+    }
+  BenchReport r = run_bench(o);
+
+  // The bed, then one row per thread count
+  std::printf("\nbed: %lld granules, %.2f contacts per granule, packing fraction %.3f, %.0f bytes per granule%s\n",
+              static_cast<long long>(r.granules), r.contacts_per_granule, r.packing_fraction, r.bytes_per_granule,
+              r.settle_seconds > 0 ? "" : " (bed from the cache)");
+  if (r.settle_seconds > 0) std::printf("bed built in %.1f s\n", r.settle_seconds);
+  // LAMMPS GRANULAR reference on the same 50544-granule bed: 5.6e6 particle-steps/s on 1 core, 1.0e7 on 2
+  const bool reference_bed = r.granules == 50544 && !rolling;
+  std::printf("\n%-8s %22s %9s %22s %8s\n", "threads", "particle-steps/s", "speed-up", "LAMMPS reference", "ratio");
+  // Speed-up against 1 thread (or the smallest count timed)
+  double base = 0;
+  int base_threads = 0;
+  for (const BenchResult& b : r.results)
+    if (base_threads == 0 || b.threads < base_threads) base = b.particle_steps_per_s, base_threads = b.threads;
+  for (const BenchResult& b : r.results) {
+    double ref = 0;
+    if (reference_bed && b.threads == 1) ref = 5.6e6;
+    if (reference_bed && b.threads == 2) ref = 1.0e7;
+    char refs[32] = "-", ratio[32] = "-";
+    if (ref > 0) {
+      std::snprintf(refs, sizeof refs, "%.3g", ref);
+      std::snprintf(ratio, sizeof ratio, "%.2f", b.particle_steps_per_s / ref);
+    }
+    std::printf("%-8d %22.4g %9.2f %22s %8s\n", b.threads, b.particle_steps_per_s,
+                base > 0 ? b.particle_steps_per_s / base : 0.0, refs, ratio);
+  }
+  if (!reference_bed)
+    std::printf("(the LAMMPS reference is for the default 50544-granule bed without rolling resistance)\n");
+  std::printf("median of %d repetitions of %lld steps; speed-up against %d thread%s\n", o.repeats,
+              static_cast<long long>(o.steps), base_threads, base_threads == 1 ? "" : "s");
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"tiledem " + std::string(tiledem_version()) +
+               ": discrete-element simulation of ceramic-tile press filling"};
+  app.footer(kFooter);
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("tiledem ") + tiledem_version());
+
+  // run
+  CLI::App* run = app.add_subcommand("run", "run a case file (YAML): stages, VTK/CSV/PNG outputs, checkpoints");
+  std::string case_path, out_dir, sdf_cache;
+  int threads = 0;
+  bool restart = false, no_plots = false;
+  run->add_option("case", case_path, "case file (YAML)")->required();
+  run->add_option("--out", out_dir, "output folder (default: the case's output.dir, relative to the working directory)");
+  run->add_option("--threads", threads, "OpenMP threads (default: all cores or OMP_NUM_THREADS)")->check(CLI::PositiveNumber);
+  run->add_flag("--restart", restart, "continue from <out>/checkpoint.state, bit-identical to an uninterrupted run");
+  run->add_option("--sdf-cache", sdf_cache, "distance-field cache folder (default: $XDG_CACHE_HOME/tiledem/sdf)");
+  run->add_flag("--no-plots", no_plots, "skip the PNG plots and the section picture at the end");
+  run->footer(R"(Examples:
+  tiledem run cases/default.yaml --out out/default      ends by printing the path of its picture
+  tiledem run case.yaml --out out/a --threads 2
+  tiledem run case.yaml --out out/a --restart           continue after a kill, Ctrl-C or a crash
+
+Outputs in --out: granules.pvd, walls.pvd (ParaView), timeseries.csv, summary.json, checkpoint.state,
+PNG plots and granules_section.png. Stages, wall motion rules and outputs: cases/README.md; every
+case-file key: docs/case-file.md (tiledem schema).)");
+
+  // mesh check / mesh sdf
+  CLI::App* mesh = app.add_subcommand("mesh", "check a mesh, or build and cache its distance field");
+  mesh->require_subcommand(1);
+  CLI::App* check = mesh->add_subcommand("check", "load, check and repair a mesh; print the report (exit 1 when refused)");
+  std::string mesh_file;
+  bool shell = false;
+  double scale = 1.0;
+  check->add_option("file", mesh_file, "STL, OBJ or PLY file")->required();
+  check->add_flag("--shell", shell, "an open surface (plate, funnel sheet) is allowed");
+  check->add_option("--scale", scale, "factor from file units to metres (0.001 for mm)")->check(CLI::PositiveNumber);
+  CLI::App* sdf = mesh->add_subcommand("sdf", "build (or read from the cache) the signed-distance field of a mesh");
+  double voxel = 0, band = 3, thickness = 0;
+  std::string cache_dir;
+  sdf->add_option("file", mesh_file, "STL, OBJ or PLY file (in metres, or use --scale)")->required();
+  sdf->add_option("--voxel", voxel, "voxel edge, m")->required()->check(CLI::PositiveNumber);
+  sdf->add_option("--band", band, "half width of the narrow band, voxels (default 3)")->check(CLI::PositiveNumber);
+  sdf->add_option("--cache", cache_dir, "cache folder (default: $XDG_CACHE_HOME/tiledem/sdf)");
+  sdf->add_flag("--shell", shell, "open surface: unsigned distance");
+  sdf->add_option("--thickness", thickness, "shell thickness, m")->check(CLI::NonNegativeNumber);
+  sdf->add_option("--scale", scale, "factor from file units to metres")->check(CLI::PositiveNumber);
+  mesh->footer(R"(Examples:
+  tiledem mesh check assets/meshes/cylinder_die.stl
+  tiledem mesh check funnel_mm.stl --shell --scale 0.001
+  tiledem mesh sdf assets/meshes/cylinder_die.stl --voxel 0.00025 --band 9 --cache /tmp/sdf)");
+
+  // bench
+  CLI::App* bench = app.add_subcommand("bench", "time the engine on a settled bed (default: the 50544-granule LAMMPS bed)");
+  std::int64_t granules = 50544, steps = 2000;
+  bool rolling = false;
+  std::vector<int> bench_threads;
+  int repeats = 3;
+  bench->add_option("--granules", granules, "bed size (default 50544, the LAMMPS reference bed)")->check(CLI::PositiveNumber);
+  bench->add_option("--steps", steps, "timed steps per repetition (default 2000)")->check(CLI::PositiveNumber);
+  bench->add_flag("--rolling", rolling, "EPSD rolling resistance on (mu_r = 0.1)");
+  bench->add_option("--threads", bench_threads, "thread counts to time, e.g. 1,2 (default 1,2)")->delimiter(',');
+  bench->add_option("--repeats", repeats, "repetitions per thread count; the median is reported (default 3)")
+      ->check(CLI::PositiveNumber);
+  bench->footer(R"(Examples:
+  tiledem bench                                    the 50544-granule LAMMPS reference bed, 1 and 2 threads
+  tiledem bench --rolling                          the same with EPSD rolling resistance
+  tiledem bench --granules 200000 --steps 1000 --threads 1,2,4)");
+
+  // schema
+  CLI::App* schema = app.add_subcommand("schema", "print the case-file reference (Markdown, as docs/case-file.md)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+
+  try {
+    if (*run) {
+      if (threads > 0) omp_set_num_threads(threads);
+      RunOptions o;
+      o.out_dir = out_dir;
+      o.restart = restart;
+      o.sdf_cache_dir = sdf_cache;
+      o.plots = !no_plots;
+      return run_case_command(case_path, o);
+    }
+    if (*check) return cmd_mesh_check(mesh_file, shell, scale);
+    if (*sdf) return cmd_mesh_sdf(mesh_file, voxel, band, cache_dir, shell, thickness, scale);
+    if (*bench) return cmd_bench(granules, steps, rolling, bench_threads, repeats);
+    if (*schema) {
+      std::cout << schema_markdown();
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "tiledem: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
 }
