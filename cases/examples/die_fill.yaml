@@ -42,7 +42,7 @@ walls:
     kind: mesh
     material: steel
     file: ../../assets/meshes/cylinder_die.stl
-    scale: 0.001                 # the mesh is in mm
+    scale: 1                 # the asset is in metres
     translation_m: [0, 0, 0]
     voxel_m: 0.0001
   - name: floor
