@@ -516,7 +516,8 @@ void Runner::Impl::prepare_outputs() {
   ckpt_path = (fs::path(out) / "checkpoint.state").string();
   summary_path = (fs::path(out) / "summary.json").string();
 
-  // CSV columns: the bed, then per wall its force, pressure (with an area) and position (moving walls)
+  // CSV columns: the bed, then per wall its force, torque about its origin, pressure (with an area)
+  // and position (moving walls)
   csv_columns = {"t_s", "step", "granules", "kinetic_energy_J", "mean_coordination", "removed", "stage"};
   std::vector<std::string> used;
   for (std::size_t w = 0; w < walls.size(); ++w) {
@@ -526,6 +527,9 @@ void Runner::Impl::prepare_outputs() {
     csv_columns.push_back(c + "_force_x_N");
     csv_columns.push_back(c + "_force_y_N");
     csv_columns.push_back(c + "_force_z_N");
+    csv_columns.push_back(c + "_torque_x_Nm");  // about the wall origin
+    csv_columns.push_back(c + "_torque_y_Nm");
+    csv_columns.push_back(c + "_torque_z_Nm");
     if (eng->walls()[w]->pressure_area > 0) csv_columns.push_back(c + "_pressure_Pa");
     if (walls[w].moving) csv_columns.push_back(c + "_z_m");
   }
@@ -798,6 +802,9 @@ void Runner::Impl::write_csv_row() {
     row.push_back(wall.force.x);
     row.push_back(wall.force.y);
     row.push_back(wall.force.z);
+    row.push_back(wall.torque.x);
+    row.push_back(wall.torque.y);
+    row.push_back(wall.torque.z);
     if (wall.pressure_area > 0) row.push_back(wall_pressure(wall, walls[w].pressure_normal));
     if (walls[w].moving) row.push_back(wall.state().position.z);
   }
