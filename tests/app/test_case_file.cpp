@@ -125,7 +125,7 @@ TEST_CASE("the die-fill example: mesh path resolved, Hertz, mass source, strike-
   CHECK(die.kind == "mesh");
   CHECK(fs::path(die.file).is_absolute());
   CHECK(fs::path(die.file) == (fs::path(kRoot) / "assets/meshes/cylinder_die.stl").lexically_normal());
-  CHECK(die.scale == 0.001);
+  CHECK(die.scale == 1.0);  // the asset is in metres
   CHECK(die.voxel_m == 1e-4);
   CHECK(c.walls[1].kind == "plane");
   CHECK(c.walls[1].normal == Vec3{0, 0, 1});
