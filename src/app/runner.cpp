@@ -33,6 +33,8 @@
 
 namespace fs = std::filesystem;
 
+#include "binary_io.h"
+
 namespace tiledem {
 
 namespace {
@@ -62,27 +64,11 @@ double wall_clock() {
   return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
 
+using binary::put;
+using binary::put_str;
 template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void get(std::istream& i, T& v) {
-  i.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!i) throw std::runtime_error("the checkpoint is truncated");
-}
-void put_str(std::ostream& o, const std::string& s) {
-  put(o, static_cast<std::uint64_t>(s.size()));
-  o.write(s.data(), static_cast<std::streamsize>(s.size()));
-}
-void get_str(std::istream& i, std::string& s) {
-  std::uint64_t n;
-  get(i, n);
-  if (n > (1u << 24)) throw std::runtime_error("the checkpoint is corrupt (a string of " + std::to_string(n) + " bytes)");
-  s.resize(n);
-  i.read(&s[0], static_cast<std::streamsize>(n));
-  if (!i) throw std::runtime_error("the checkpoint is truncated");
-}
+void get(std::istream& i, T& v) { binary::get(i, v, "the checkpoint"); }
+void get_str(std::istream& i, std::string& s) { binary::get_str(i, s, "the checkpoint"); }
 
 // A CSV column prefix from a wall name: letters, digits, `_`, `.`, `-` kept, anything else `_`.
 std::string column_safe(const std::string& name) {

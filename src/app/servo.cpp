@@ -8,19 +8,15 @@
 
 #include "contact_model.h"
 
+#include "binary_io.h"
+
 namespace tiledem {
 
 namespace {
 
+using binary::put;
 template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void get(std::istream& i, T& v) {
-  i.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!i) throw std::runtime_error("checkpoint is truncated (servo state)");
-}
+void get(std::istream& i, T& v) { binary::get(i, v, "the checkpoint (servo state)"); }
 
 }  // namespace
 

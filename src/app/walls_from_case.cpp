@@ -12,19 +12,15 @@
 #include "mesh_io.h"
 #include "mesh_wall.h"
 
+#include "binary_io.h"
+
 namespace tiledem {
 
 namespace {
 
+using binary::put;
 template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void get(std::istream& i, T& v) {
-  i.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!i) throw std::runtime_error("checkpoint is truncated (wall state)");
-}
+void get(std::istream& i, T& v) { binary::get(i, v, "the checkpoint (wall state)"); }
 
 std::string fmt(const char* f, double v) {
   char b[64];

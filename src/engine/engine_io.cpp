@@ -3,6 +3,7 @@
 #include <istream>
 #include <ostream>
 
+#include "binary_io.h"
 #include "engine.h"
 
 namespace tiledem {
@@ -11,30 +12,12 @@ namespace {
 
 const char kMagic[16] = "TILEDEM-STATE-1";
 
+using binary::put;
+using binary::put_vec;
 template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
+void get(std::istream& i, T& v) { binary::get(i, v, "state file"); }
 template <class T>
-void put_vec(std::ostream& o, const std::vector<T>& v) {
-  std::uint64_t n = v.size();
-  put(o, n);
-  if (n) o.write(reinterpret_cast<const char*>(v.data()), (std::streamsize)(n * sizeof(T)));
-}
-template <class T>
-void get(std::istream& i, T& v) {
-  i.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!i) throw std::runtime_error("state file is truncated");
-}
-template <class T>
-void get_vec(std::istream& i, std::vector<T>& v) {
-  std::uint64_t n;
-  get(i, n);
-  if (n > (1ull << 36)) throw std::runtime_error("state file is corrupt (array of " + std::to_string(n) + " entries)");
-  v.resize(n);
-  if (n) i.read(reinterpret_cast<char*>(v.data()), (std::streamsize)(n * sizeof(T)));
-  if (!i) throw std::runtime_error("state file is truncated");
-}
+void get_vec(std::istream& i, std::vector<T>& v) { binary::get_vec(i, v, "state file"); }
 
 }  // namespace
 
