@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "compression.h"
 #include "bench.h"
 #include "distance_field.h"
 #include "mesh.h"
@@ -216,6 +217,24 @@ case-file key: docs/case-file.md (tiledem schema).)");
   tiledem bench --rolling                          the same with EPSD rolling resistance
   tiledem bench --granules 200000 --steps 1000 --threads 1,2,4)");
 
+  // protocol: the lab tests (compression cycles and the stiffness sweep, paper section 4.1)
+  CLI::App* protocol = app.add_subcommand("protocol", "run a built-in lab test (compression cycles, stiffness sweep)");
+  protocol->require_subcommand(1);
+  CLI::App* comp = protocol->add_subcommand("compression", "die filling, strike-off and compression-decompression cycles by a servo punch");
+  CLI::App* sweep = protocol->add_subcommand("sweep", "the compression test for k_n = 250 ... 10 000 N/m: E(k) fit, extrapolated k, Z plateau");
+  CompressionOptions comp_opt;
+  CompressionSweepOptions sweep_opt;
+  comp->add_option("--out", comp_opt.out_dir, "output folder (default out/compression)");
+  comp->add_option("--kn", comp_opt.params.kn_n_m, "granule normal stiffness k_n, N/m (default 400)")->check(CLI::PositiveNumber);
+  comp->add_option("--cycles", comp_opt.params.cycles, "compression-decompression cycles (default 8)")->check(CLI::PositiveNumber);
+  comp->add_option("--threads", comp_opt.threads, "OpenMP threads (results do not depend on it)")->check(CLI::PositiveNumber);
+  sweep->add_option("--out", sweep_opt.out_dir, "output folder (default out/sweep)");
+  sweep->add_option("--jobs", sweep_opt.jobs, "stiffnesses run at once, each on one thread (default 2)")->check(CLI::PositiveNumber);
+  sweep->add_option("--cycles", sweep_opt.params.cycles, "cycles per stiffness (default 8)")->check(CLI::PositiveNumber);
+  protocol->footer(R"(Examples:
+  tiledem protocol compression --kn 400 --out out/compression
+  tiledem protocol sweep --jobs 2 --out out/sweep)");
+
   // schema
   CLI::App* schema = app.add_subcommand("schema", "print the case-file reference (Markdown, as docs/case-file.md)");
 
@@ -239,6 +258,8 @@ case-file key: docs/case-file.md (tiledem schema).)");
     if (*check) return cmd_mesh_check(mesh_file, shell, scale);
     if (*sdf) return cmd_mesh_sdf(mesh_file, voxel, band, cache_dir, shell, thickness, scale);
     if (*bench) return cmd_bench(granules, steps, rolling, bench_threads, repeats);
+    if (*comp) return run_compression(comp_opt);
+    if (*sweep) return run_compression_sweep(sweep_opt);
     if (*schema) {
       std::cout << schema_markdown();
       return 0;

@@ -1,0 +1,261 @@
+// The die compression test of the paper (§4.1, §5.1.1): a cylindrical die filled by pouring, struck
+// off flush with its rim, then compressed and decompressed by a servo punch between two pressures for
+// a number of cycles. From the last cycle it gives the bed's effective Young's modulus; over all cycles
+// the irreversible strain and the coordination number. The stiffness sweep runs it for a list of
+// contact stiffnesses and fits E(k) = a k^b, as the paper's Figures 9 and 10.
+//
+// Geometry: an analytic die (a floor plane at z = 0 and the inside of a vertical cylinder, CylinderWall),
+// the bore of geometry/mesh_generate.h's cylinder_die() (Figure 3: bore 50 mm, 30 mm deep). The punch
+// is an infinite plane facing down (ServoPunch) that covers the bore. World frame: z up, die axis on
+// the z axis, bore floor at z = 0, rim at z = die_depth_m.
+//
+// Scale (coarse-graining): simulated granules are `coarse_grain` (alpha) times the real ones, and the
+// contact stiffness follows the scale law k_sim = alpha k: the stress of a bed of linear springs scales
+// as k / d and the relative overlap as p d / k, so both the modulus and the coordination number of the
+// bed are those of the real-size powder of stiffness k. Every stiffness in the parameters and results
+// is the real-granule k (N/m) unless its name says `sim`.
+#pragma once
+#include <cstdint>
+#include <cstdio>
+#include <iosfwd>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "config.h"
+#include "mesh_generate.h"
+#include "servo.h"
+#include "wall.h"
+
+namespace tiledem {
+
+class Engine;
+
+// ---- Walls ---------------------------------------------------------------------------------------
+
+// The inside of a vertical circular cylinder (a die bore): axis along z through the wall-frame origin,
+// radius `radius_m` (m), infinite in z; granules live inside. The contact point is the nearest point of
+// the cylinder surface, the normal points inwards (towards the axis), the wall's rigid motion (if any)
+// gives the velocity there.
+class CylinderWall : public Wall {
+ public:
+  // Throws ConfigError for a radius that is not > 0.
+  explicit CylinderWall(double radius_m);
+  bool query(const Vec3& c, double r, double range, SurfacePoint& out) const override;
+  double radius_m() const { return radius_; }
+
+ private:
+  double radius_;
+};
+
+// The punch: a plane facing down (normal -z in the wall frame, through the wall-frame origin) moved
+// along -z. Three modes: parked (it stays at `placement`), approach (down at a constant speed until the
+// mean pressure on it reaches a threshold) and servo (a ServoController cycles it between two pressures;
+// the controller's displacement is counted from where the approach ended). The pressure is the force
+// of the granules on the punch (the engine's Wall::force of the previous step) along +z divided by
+// `pressure_area` (m^2).
+class ServoPunch : public Wall {
+ public:
+  enum class Mode : std::int32_t { parked = 0, approach = 1, servo = 2 };
+
+  // A parked punch with its face at height z_m (m). `servo.direction` must be (0, 0, -1) and
+  // servo.pressure_area_m2 > 0; throws ConfigError otherwise (or for what ServoController refuses).
+  ServoPunch(double z_m, const ServoSettings& servo, const std::string& name);
+
+  bool query(const Vec3& c, double r, double range, SurfacePoint& out) const override;
+  void set_time(double t) override;
+  void save_state(std::ostream& out) const override;
+  void load_state(std::istream& in) override;
+
+  // Park the face at height z_m (m), at rest.
+  void park(double z_m);
+  // From simulated time t_s (s): move down at speed_m_s (m/s) until the pressure reaches
+  // until_pressure_pa (Pa), then hand over to the servo (its cycles start there).
+  void start_approach(double t_s, double speed_m_s, double until_pressure_pa);
+  Mode mode() const { return mode_; }
+  // Height of the face, m (world frame), at the last set_time().
+  double face_z_m() const { return state_.position.z; }
+  // Mean pressure on the face from the last step's force, Pa (positive: granules push the punch up).
+  double pressure_pa() const { return force.z / pressure_area; }
+  const ServoController& servo() const { return servo_; }
+
+ private:
+  ServoController servo_;
+  Mode mode_ = Mode::parked;
+  double z_park_ = 0;        // face height while parked and where the approach starts, m
+  double approach_speed_ = 0, approach_until_ = 0;  // m/s, Pa
+  double t_start_ = 0;       // simulated time the approach started, s
+  double z_servo_ = 0;       // face height where the servo took over, m
+};
+
+// ---- Protocol parameters ---------------------------------------------------------------------------
+
+// Everything one compression test needs, SI units. Defaults: the paper's die and material where it
+// gives them, typical spray-dried porcelain-tile powder values (shared/data/seed_measurements.md)
+// otherwise; docs/compression.md says which is which and why.
+struct CompressionParams {
+  // Die: the bore of Figure 3, as assets/meshes/cylinder_die.stl is generated (50 mm x 30 mm).
+  double die_diameter_m = CylinderDieParams{}.inner_diameter_m;
+  double die_depth_m = CylinderDieParams{}.depth_m;  // floor to rim; the bed is struck off flush with it
+
+  // Powder. `sieve` holds REAL diameters (m) with cumulative mass fraction passing; the simulation
+  // uses them times coarse_grain. Default: the typical curve without the fines below 200 um (15 % of
+  // the mass; see docs/compression.md), the rest renormalised.
+  SieveCurve sieve{{200e-6, 300e-6, 400e-6, 500e-6, 600e-6}, {0.0, 0.4118, 0.7882, 0.9529, 1.0}};
+  double coarse_grain = 8.0;          // alpha = simulated / real diameter (>= 1); k_sim = alpha k
+  double density_kg_m3 = 1650;        // granule (apparent) density, kg/m^3
+
+  // Contact law: linear spring-dashpot, Coulomb friction, EPSD rolling resistance (the paper's model).
+  double kn_n_m = 400;                // real-granule normal stiffness k, N/m (granule-granule and -wall)
+  double kt_over_kn = 2.0 / 7.0;      // tangential / normal stiffness
+  double restitution = 0.5;           // normal coefficient of restitution (assumed)
+  double friction_granule = 0.5;      // granule-granule sliding friction coefficient (assumed)
+  double friction_wall = 0.4877;      // granule-steel: tan 26 deg, the paper's AISI 304 wall friction angle
+  double rolling_friction = 0.19;     // mu_r, the paper's fit to the 32 deg angle of repose
+  double rolling_damping_ratio = 0.3; // EPSD viscous rolling damping, fraction of critical
+
+  // Fill: pour, settle, strike off. The bed is poured with the stiffness fill_kn_n_m (real, N/m),
+  // whatever kn_n_m is, so that every stiffness of a sweep compresses the same packing; after the
+  // strike-off the stiffness is switched to kn_n_m and the bed relaxed.
+  double fill_kn_n_m = 250;           // N/m
+  double pour_solid_fraction = 0.15;  // solid fraction of the random cloud the granules fall from
+  double overfill = 0.25;             // poured mass above what fills the bore at a solid fraction of 0.6
+  double pour_speed_m_s = 0.5;        // initial downward speed of the cloud, m/s
+  double settle_speed_m_s = 2e-3;     // settled when the rms granule speed is below this, m/s
+  double settle_max_s = 1.0;          // longest settling time (each settle), s
+  double relax_s = 0.02;              // after the strike-off and after the stiffness switch, at least, s
+
+  // Cycles: the punch comes down at approach_speed_m_s until the pressure reaches approach_until_pa,
+  // then the servo moves it at punch_speed_m_s down to p_max_pa, up to p_min_pa, `cycles` times.
+  double p_max_pa = 20e3;             // maximum mean punch pressure, Pa
+  double p_min_pa = 5e3;              // minimum mean punch pressure, Pa (granules still in contact)
+  int cycles = 8;                     // compression-decompression cycles (the paper: 8)
+  double punch_speed_m_s = 2e-3;      // quasi-static punch speed, m/s (inertial number in the results)
+  double approach_speed_m_s = 1e-2;   // punch speed before the first contact load, m/s
+  double approach_until_pa = 1e3;     // pressure that ends the approach, Pa (< p_min_pa)
+  double max_compress_s = 60;         // simulated-time limit of the cycles, s (CompressionError past it)
+
+  // Numerics.
+  double dt_safety = 0.1;             // dt = dt_safety * t_c of the stiffest, lightest contact
+  double skin_fraction = 0.2;         // Verlet skin = skin_fraction * smallest simulated diameter
+  double sample_strain = 2e-5;        // a series row every this much punch travel / bed height
+  std::uint64_t seed = 2024;          // pour seed
+};
+
+// What went wrong in a run that cannot give a result (the punch never reached p_max, the bed leaked).
+class CompressionError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// ---- Results ---------------------------------------------------------------------------------------
+
+// One compression-decompression cycle: loading from its start (cycle 1: the first contact; later
+// cycles: where the previous one ended at p_min) to p_max, unloading to p_min. Strains are punch
+// displacement / initial bed height (positive: compaction); pressures are the measured mean punch
+// pressures at the reversal steps (the servo reverses on the first step at or past the target).
+struct CycleResult {
+  int index = 0;                      // 1-based
+  double strain_start = 0, strain_at_pmax = 0, strain_end = 0;
+  double pressure_start_pa = 0, pressure_at_max_pa = 0, pressure_end_pa = 0;
+  // Strain left by the cycle at p_min: strain_end minus the strain at the previous p_min (cycle 1: the
+  // strain where its loading first reached p_min).
+  double irreversible_strain = 0;
+  // Secant moduli between the ends of the branches, Pa: (p at max - p at min) / (strain difference).
+  double modulus_unloading_pa = 0;    // p_max -> end of the cycle
+  double modulus_loading_pa = 0;      // start of the cycle -> p_max (cycle 1: from its first p_min)
+  double z_mean = 0;                  // mean coordination number over the cycle (time average)
+  double z_at_pmax = 0, z_at_pmin = 0;  // at the reversal to unloading, at the end of the cycle
+  double t_start_s = 0, t_end_s = 0;  // simulated time, s
+  std::int64_t steps = 0;
+};
+
+struct CompressionResult {
+  double kn_n_m = 0;                  // real-granule stiffness, N/m
+  double kn_sim_n_m = 0;              // the stiffness in the simulation, alpha k, N/m
+  std::int64_t granules = 0;          // after the strike-off
+  double d_mean_sim_m = 0;            // mass-weighted mean simulated diameter, m
+  double bed_height_m = 0;            // initial bed height: punch face at its start above the floor, m
+  double solid_fraction = 0;          // of the struck bed (solid volume / bore volume below the rim)
+  double dt_s = 0;                    // time step of the cycles, s
+  double contact_time_s = 0;          // t_c of the stiffest, lightest contact, s
+  // Inertial number I = (v / H) d sqrt(rho / p) of the punch speed at p_min and at p_max.
+  double inertial_number_pmin = 0, inertial_number_pmax = 0;
+  std::vector<CycleResult> cycles;
+  // The last cycle: E (unloading branch, the elastic response), E of its loading branch, Pa.
+  double youngs_modulus_pa = 0, youngs_modulus_loading_pa = 0;
+  double z_mean_last = 0, z_at_pmax_last = 0, z_at_pmin_last = 0;
+  std::int64_t steps = 0;             // time steps of the cycles
+  double simulated_s = 0;             // simulated time of the cycles, s
+  double wall_s = 0;                  // wall-clock time of this case (relax + cycles), s
+  double fill_wall_s = 0;             // wall-clock time of the fill it used (0: a shared bed), s
+};
+
+// ---- Running ----------------------------------------------------------------------------------------
+
+// A poured, settled, struck-off bed at the fill stiffness, ready to be compressed (an Engine state).
+struct CompressionBed {
+  std::string state;                  // Engine::save() of an engine built by the protocol
+  CompressionParams params;           // the parameters it was poured with
+  std::int64_t granules = 0;
+  double wall_s = 0;                  // wall-clock time of the fill, s
+};
+
+// Pour, settle and strike off (deterministic for params.seed; independent of the thread count).
+// `log` (nullable) gets progress lines. Throws CompressionError, ConfigError, BlowUpError.
+CompressionBed make_compression_bed(const CompressionParams& params, std::FILE* log);
+
+// Switch the bed to params.kn_n_m, relax it and run the cycles; when out_dir is not empty write there
+// series.csv (every sample), pressure_strain.csv and .png (one curve per cycle, Figures 6 and 8),
+// cycles.csv (one row per cycle) and compression_summary.json. The bed must come from parameters
+// that differ from `params` at most in kn_n_m and the cycle settings. Throws CompressionError,
+// ConfigError, BlowUpError, OutputError (PlotError is caught: a missing gnuplot is logged, not fatal).
+CompressionResult run_compression_case(const CompressionParams& params, const CompressionBed& bed,
+                                       const std::string& out_dir, std::FILE* log);
+
+// ---- Fits ------------------------------------------------------------------------------------------
+
+// Least squares of log y = log a + b log x. Throws std::invalid_argument for fewer than two points or
+// a non-positive value.
+struct PowerLawFit {
+  double a = 0, b = 0;                // y = a x^b (units of y / x^b)
+  double r2 = 0;                      // coefficient of determination in log-log
+  double x_for(double y) const;       // x where the fit gives y
+};
+PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y);
+
+// The stiffness above which the coordination number stops changing: the smallest k[i] such that from
+// there on every relative change |z[j+1] - z[j]| / z[j] is below `tolerance`. k must be increasing.
+// Returns NaN when even the last two values differ by more than the tolerance.
+double coordination_plateau(const std::vector<double>& k, const std::vector<double>& z, double tolerance);
+
+// ---- Entry points of `tiledem protocol compression` and `tiledem protocol sweep` ----------------------
+
+struct CompressionOptions {
+  CompressionParams params;
+  std::string out_dir = "out/compression";
+  int threads = 1;                    // OpenMP threads (results do not depend on it)
+  bool verbose = true;                // progress lines on stderr
+};
+// One compression test: fill, cycles, outputs in out_dir; prints the per-cycle table on stdout.
+// Returns 0, 3 when the run blew up, 2 for bad parameters, 4 when an output could not be written,
+// 1 for a run that gave no result (CompressionError).
+int run_compression(const CompressionOptions& options);
+
+struct CompressionSweepOptions {
+  CompressionParams params;           // kn_n_m is replaced by each of kn_values_n_m
+  // Real-granule stiffnesses, N/m, increasing: 250 to 10 000, log-spaced (ratio about 1.6).
+  std::vector<double> kn_values_n_m{250, 400, 630, 1000, 1600, 2500, 4000, 6300, 10000};
+  double target_modulus_pa = 45.4e6;  // measured E of the dry powder (the paper), Pa
+  double plateau_tolerance = 0.05;    // relative change of Z between successive k that counts as none
+  int jobs = 2;                       // cases run at once, each single-threaded (results do not depend on it)
+  std::string out_dir = "out/sweep";
+  bool verbose = true;
+};
+// The stiffness sweep: one shared bed, every k (jobs at a time), a table on stdout, the fit of E(k),
+// the k extrapolated to target_modulus_pa, the plateau of Z(k); writes out_dir/sweep.csv, E_k.csv/.png
+// (Figure 9), Z_k.csv/.png (Figure 10), sweep_summary.json and one folder per k. Returns as
+// run_compression.
+int run_compression_sweep(const CompressionSweepOptions& options);
+
+}  // namespace tiledem

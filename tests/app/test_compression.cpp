@@ -1,0 +1,203 @@
+// The die compression protocol (src/app/compression.h): the analytic bore wall, the fits, and a short
+// version of the paper's test (a few hundred granules, two cycles, two stiffnesses) checked against
+// what must hold physically.
+#include <catch2/catch.hpp>
+#include <omp.h>
+
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <random>
+#include <thread>
+
+#include "compression.h"
+#include "contact_model.h"
+#include "csv_writer.h"
+#include "plot.h"
+
+using namespace tiledem;
+
+namespace {
+
+// A small die and a fast punch, so that a case takes a few seconds on one core: bore 16 mm x 10 mm,
+// x6 coarse-grained granules (1.2-3.6 mm: about 380 granules), punch at 5 mm/s (inertial number
+// 5e-4 at p_min).
+CompressionParams small_params() {
+  CompressionParams p;
+  p.die_diameter_m = 0.016;
+  p.die_depth_m = 0.010;
+  p.coarse_grain = 6;
+  p.cycles = 2;
+  p.punch_speed_m_s = 5e-3;
+  p.approach_speed_m_s = 2e-2;
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("cylinder wall: gap, inward normal and contact point of the bore", "[compression]") {
+  CylinderWall w(0.025);
+  w.set_time(0);
+  SurfacePoint sp;
+  // A granule of radius 1 mm whose surface is 0.5 mm from the bore, off the x axis
+  const double r = 1e-3, rho = 0.025 - r - 0.5e-3, a = 0.7;
+  const Vec3 c{rho * std::cos(a), rho * std::sin(a), 0.013};
+  REQUIRE(w.query(c, r, 1e-3, sp));
+  CHECK(sp.gap == Approx(0.5e-3).margin(1e-15));
+  CHECK(sp.normal.x == Approx(-std::cos(a)).margin(1e-15));
+  CHECK(sp.normal.y == Approx(-std::sin(a)).margin(1e-15));
+  CHECK(sp.normal.z == 0.0);
+  CHECK(std::hypot(sp.point.x, sp.point.y) == Approx(0.025).epsilon(1e-14));
+  CHECK(sp.point.z == c.z);
+  CHECK(norm(sp.velocity) == 0.0);
+  // Beyond the range: no contact; outside the bore: a negative gap (pushed back in)
+  CHECK_FALSE(w.query(c, r, 0.4e-3, sp));
+  REQUIRE(w.query(Vec3{0.0251, 0.0, 0.0}, r, 0.0, sp));
+  CHECK(sp.gap == Approx(-1.1e-3).epsilon(1e-12));
+  CHECK(sp.normal.x == -1.0);
+  // On the axis any radial direction will do, with the full gap
+  REQUIRE(w.query(Vec3{0.0, 0.0, 0.0}, 0.024, 0.01, sp));
+  CHECK(sp.gap == Approx(1e-3).epsilon(1e-12));
+  CHECK(norm(sp.normal) == Approx(1.0));
+}
+
+TEST_CASE("power-law fit and coordination plateau on known data", "[compression]") {
+  // Exact power law: the fit returns it; noise with a fixed seed moves it a little
+  std::vector<double> k{250, 400, 630, 1000, 1600, 2500, 4000, 6300, 10000}, e;
+  for (double x : k) e.push_back(3.2e3 * std::pow(x, 0.93));
+  PowerLawFit f = fit_power_law(k, e);
+  CHECK(f.b == Approx(0.93).epsilon(1e-12));
+  CHECK(f.a == Approx(3.2e3).epsilon(1e-10));
+  CHECK(f.r2 == Approx(1.0).epsilon(1e-12));
+  CHECK(f.x_for(45.4e6) == Approx(std::pow(45.4e6 / 3.2e3, 1 / 0.93)).epsilon(1e-10));
+  const unsigned seed = 20240611;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  std::vector<double> en;
+  for (double x : e) en.push_back(x * std::exp(noise(rng)));
+  INFO("seed " << seed);
+  PowerLawFit fn = fit_power_law(k, en);
+  CHECK(fn.b == Approx(0.93).margin(0.05));  // 5 % log noise over a factor 40 in k: sigma(b) ~ 0.015
+  CHECK(fn.r2 > 0.99);
+  CHECK_THROWS_AS(fit_power_law({1.0}, {2.0}), std::invalid_argument);
+  CHECK_THROWS_AS(fit_power_law({1.0, 2.0}, {2.0, -1.0}), std::invalid_argument);
+
+  // Z falls with k then levels off from k = 630: changes 10 %, 8 %, then below 5 %
+  std::vector<double> z{5.0, 4.5, 4.14, 4.05, 4.0, 3.98, 3.97, 3.97, 3.96};
+  CHECK(coordination_plateau(k, z, 0.05) == 630);
+  CHECK(coordination_plateau(k, z, 0.003) == 2500);  // 0.5 % from 1600 to 2500, then <= 0.25 %
+  CHECK(std::isnan(coordination_plateau({1, 2}, {4.0, 3.0}, 0.05)));
+}
+
+TEST_CASE("punch: parked, approach at constant speed, then the servo", "[compression]") {
+  ServoSettings s;
+  s.direction = Vec3{0, 0, -1};
+  s.speed_m_s = 1e-3;
+  s.target_high = 2e4;
+  s.target_low = 5e3;
+  s.cycles = 1;
+  s.pressure_area_m2 = 1e-4;
+  ServoPunch punch(0.03, s, "punch");
+  punch.set_time(0.5);
+  CHECK(punch.face_z_m() == 0.03);
+  punch.start_approach(1.0, 0.01, 1e3);
+  punch.set_time(1.1);
+  CHECK(punch.face_z_m() == Approx(0.03 - 0.001).epsilon(1e-12));
+  CHECK(punch.state().velocity.z == -0.01);
+  // A load of 0.2 N on 1 cm^2 = 2 kPa ends the approach; the servo then advances at its speed
+  punch.force = Vec3{0, 0, 0.2};
+  punch.set_time(1.2);
+  CHECK(punch.mode() == ServoPunch::Mode::servo);
+  CHECK(punch.face_z_m() == Approx(0.029).epsilon(1e-12));
+  punch.set_time(1.3);
+  CHECK(punch.face_z_m() == Approx(0.029 - 1e-4).epsilon(1e-12));
+  ServoSettings sideways = s;
+  sideways.direction = Vec3{1, 0, 0};
+  CHECK_THROWS_AS(ServoPunch(0.03, sideways, "p"), ConfigError);
+}
+
+TEST_CASE("die compression, short version: what must hold physically", "[compression][slow]") {
+  // Single-threaded: a 380-granule bed gains nothing from a second thread, and loses much on shared
+  // cores (the results do not depend on it; checked below)
+  struct OneThread {
+    int before = omp_get_max_threads();
+    OneThread() { omp_set_num_threads(1); }
+    ~OneThread() { omp_set_num_threads(before); }
+  } one_thread;
+
+  // One poured bed for both stiffnesses, so that they differ only by k
+  CompressionParams p = small_params();
+  const CompressionBed bed = make_compression_bed(p, nullptr);
+  INFO("granules " << bed.granules);
+  REQUIRE(bed.granules > 200);
+  REQUIRE(bed.granules < 600);
+
+  const double k_soft = 500, k_stiff = 2000;
+  p.kn_n_m = k_soft;
+  const auto out = std::filesystem::path(TILEDEM_BINARY_DIR) / "test_out" / "compression";
+  std::filesystem::remove_all(out);
+  const CompressionResult soft = run_compression_case(p, bed, out.string(), nullptr);
+  p.kn_n_m = k_stiff;
+  const CompressionResult stiff = run_compression_case(p, bed, "", nullptr);
+
+  // The sweep runs its cases on worker threads, single-threaded, from one shared bed: a case must give
+  // the same numbers wherever and with however many threads it runs (the engine is thread-count free)
+  {
+    CompressionResult again;
+    std::exception_ptr error;
+    std::thread worker([&] {
+      omp_set_num_threads(1);
+      try {
+        again = run_compression_case(p, bed, "", nullptr);
+      } catch (...) {
+        error = std::current_exception();
+      }
+    });
+    worker.join();
+    REQUIRE_FALSE(error);
+    CHECK(again.steps == stiff.steps);
+    CHECK(again.youngs_modulus_pa == stiff.youngs_modulus_pa);
+    CHECK(again.z_mean_last == stiff.z_mean_last);
+  }
+
+  for (const CompressionResult* r : {&soft, &stiff}) {
+    INFO("k = " << r->kn_n_m << " N/m");
+    REQUIRE(r->cycles.size() == 2);
+    const CycleResult &c1 = r->cycles[0], &c2 = r->cycles[1];
+    // Quasi-static: the inertial number of the punch speed is well below 1e-3
+    CHECK(r->inertial_number_pmin < 1e-3);
+    // The servo turned at the targets: at most a step's worth past them (the pressure rises by
+    // E v dt / H per step, a few Pa; the force fluctuates by ~1 % of p_max with ~30 granules under the
+    // punch), so 5 % is generous
+    CHECK(c1.pressure_at_max_pa == Approx(p.p_max_pa).epsilon(0.05));
+    CHECK(c2.pressure_end_pa == Approx(p.p_min_pa).epsilon(0.05));
+    // The first cycle rearranges the poured bed: it leaves the largest irreversible strain (both
+    // measured between states at p_min). Measured 8.0e-3 against 1.6e-3 at k = 500 N/m and 4.8e-3
+    // against 2.0e-3 at 2000 N/m; what must hold is only "larger"
+    CHECK(c1.irreversible_strain > 0);
+    CHECK(c1.irreversible_strain > std::fabs(c2.irreversible_strain));
+    // E from the last cycle is positive
+    CHECK(r->youngs_modulus_pa > 0);
+    // More contacts under load: Z at p_max above Z at p_min (measured 3.98 against 3.57 at 500 N/m,
+    // 3.57 against 2.87 at 2000 N/m)
+    CHECK(r->z_at_pmax_last > r->z_at_pmin_last);
+  }
+  // E rises with k. On a fixed contact network of linear springs E is proportional to k (b = 1 in
+  // E = a k^b); near the isostatic coordination of these loose beds (Z ~ 3-4) the contacts that carry
+  // the load are made by the overlap itself, which shrinks as p d / k, and E grows as (k p)^(1/2)
+  // (b = 1/2). Measured: 0.66 and 1.73 MPa (ratio 2.6, b = 0.7). Four times k must give between
+  // 4^0.25 = 1.4 and 4^1.3 = 6 times E: wide for the noise of a 380-granule bed, and it still catches
+  // a lost scale law (b = 0) or a modulus that is not the bed's (b > 1)
+  const double ratio = stiff.youngs_modulus_pa / soft.youngs_modulus_pa;
+  INFO("E soft " << soft.youngs_modulus_pa << " Pa, E stiff " << stiff.youngs_modulus_pa << " Pa");
+  CHECK(ratio > 1.4);
+  CHECK(ratio < 6.0);
+
+  // The outputs of one case
+  for (const char* f : {"series.csv", "cycles.csv", "pressure_strain.csv", "compression_summary.json"})
+    CHECK(std::filesystem::exists(out / f));
+  CsvTable cycles = read_csv((out / "cycles.csv").string());
+  REQUIRE(cycles.rows.size() == 2);
+  CHECK(cycles.rows[1][cycles.column("modulus_unloading_Pa")] == Approx(soft.youngs_modulus_pa));
+  if (gnuplot_available()) CHECK(std::filesystem::exists(out / "pressure_strain.png"));
+}
