@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "atomic_file.h"
+#include "binary_io.h"
 #include "contact_model.h"
 #include "csv_writer.h"
 #include "engine.h"
@@ -37,16 +38,6 @@ using ordered_json = nlohmann::ordered_json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void get(std::istream& i, T& v) {
-  i.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!i) throw std::runtime_error("checkpoint is truncated (punch state)");
-}
 
 // Serialise log lines of concurrent sweep cases.
 std::mutex g_log_mutex;
@@ -153,6 +144,7 @@ void ServoPunch::set_time(double t) {
 }
 
 void ServoPunch::save_state(std::ostream& o) const {
+  using binary::put;
   put(o, static_cast<std::int32_t>(mode_));
   put(o, z_park_);
   put(o, approach_speed_);
@@ -163,15 +155,12 @@ void ServoPunch::save_state(std::ostream& o) const {
 }
 
 void ServoPunch::load_state(std::istream& i) {
+  const char* what = "the punch state";
   std::int32_t m;
-  get(i, m);
-  if (m < 0 || m > 2) throw std::runtime_error("checkpoint is corrupt (punch mode)");
+  binary::get(i, m, what);
+  if (m < 0 || m > 2) throw std::runtime_error("the punch state is corrupt (mode " + std::to_string(m) + ")");
   mode_ = static_cast<Mode>(m);
-  get(i, z_park_);
-  get(i, approach_speed_);
-  get(i, approach_until_);
-  get(i, t_start_);
-  get(i, z_servo_);
+  for (double* v : {&z_park_, &approach_speed_, &approach_until_, &t_start_, &z_servo_}) binary::get(i, *v, what);
   servo_.load(i);
 }
 
@@ -204,13 +193,11 @@ PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double
 
 double coordination_plateau(const std::vector<double>& k, const std::vector<double>& z, double tolerance) {
   if (k.size() != z.size() || k.size() < 2) return kNaN;
-  // Walk down from the stiffest pair while successive values stay within the tolerance
-  std::size_t first = k.size();
-  for (std::size_t j = k.size() - 1; j-- > 0;) {
-    if (!(std::fabs(z[j + 1] - z[j]) < tolerance * std::fabs(z[j]))) break;
-    first = j;
-  }
-  return first < k.size() ? k[first] : kNaN;
+  // Walk down from the stiffest point while the values stay within the tolerance of its value
+  const double z_stiff = z.back();
+  std::size_t first = k.size() - 1;
+  while (first > 0 && std::fabs(z[first - 1] - z_stiff) <= tolerance * std::fabs(z_stiff)) --first;
+  return first < k.size() - 1 ? k[first] : kNaN;
 }
 
 // ---- The protocol -----------------------------------------------------------------------------------
@@ -844,6 +831,139 @@ int run_compression(const CompressionOptions& o) {
   }
 }
 
+void report_compression_sweep(const CompressionSweepOptions& o, const std::vector<CompressionResult>& cases,
+                              std::int64_t granules, double fill_wall_s, double sweep_wall_s) {
+  const std::vector<double>& ks = o.kn_values_n_m;
+  if (cases.size() != ks.size() || cases.empty()) throw std::invalid_argument("sweep report: one case per stiffness");
+  for (std::size_t i = 1; i < ks.size(); ++i)
+    if (!(ks[i] > ks[i - 1])) throw std::invalid_argument("sweep report: stiffnesses must be increasing");
+  const fs::path dir(o.out_dir);
+  fs::create_directories(dir);
+  std::FILE* log = o.verbose ? stderr : nullptr;
+
+  // Table
+  double cpu = 0;
+  std::printf("\n%9s %11s %10s %10s %8s %8s %8s %12s %12s %10s %9s\n", "k", "k_sim", "E", "E_load", "Z mean",
+              "Z@pmax", "Z@pmin", "irr. strain", "irr. strain", "steps", "time");
+  std::printf("%9s %11s %10s %10s %8s %8s %8s %12s %12s %10s %9s\n", "(N/m)", "(N/m)", "(MPa)", "(MPa)", "", "", "",
+              "cycle 1", "last cycle", "", "(s)");
+  for (const CompressionResult& r : cases) {
+    cpu += r.wall_s;
+    std::printf("%9.0f %11.0f %10.4g %10.4g %8.3f %8.3f %8.3f %12.3e %12.3e %10lld %9.1f\n", r.kn_n_m, r.kn_sim_n_m,
+                r.youngs_modulus_pa / 1e6, r.youngs_modulus_loading_pa / 1e6, r.z_mean_last, r.z_at_pmax_last,
+                r.z_at_pmin_last, r.cycles.front().irreversible_strain, r.cycles.back().irreversible_strain,
+                (long long)r.steps, r.wall_s);
+  }
+
+  // E(k) = a k^b and the stiffness of the measured modulus
+  std::vector<double> kf, ef, z_mean, z_max;
+  for (const CompressionResult& r : cases) {
+    if (r.youngs_modulus_pa > 0) kf.push_back(r.kn_n_m), ef.push_back(r.youngs_modulus_pa);
+    z_mean.push_back(r.z_mean_last);
+    z_max.push_back(r.z_at_pmax_last);
+  }
+  PowerLawFit fit;
+  double k_target = kNaN;
+  if (kf.size() >= 2) {
+    fit = fit_power_law(kf, ef);
+    k_target = fit.x_for(o.target_modulus_pa);
+  }
+  const double plateau = coordination_plateau(ks, z_mean, o.plateau_tolerance);
+  const double plateau_pmax = coordination_plateau(ks, z_max, o.plateau_tolerance);
+  std::printf("\nE(k) = a k^b: a = %.4g Pa (N/m)^-b, b = %.4f, R^2 = %.4f (least squares in log-log, %zu points)\n",
+              fit.a, fit.b, fit.r2, kf.size());
+  std::printf("k giving E = %.4g MPa: %.4g N/m (extrapolated; the paper: 87e3 N/m)\n", o.target_modulus_pa / 1e6,
+              k_target);
+  auto k_text = [](double k) { return std::isnan(k) ? std::string("none within the sweep") : fmt("%g N/m", k); };
+  std::printf("Z stops changing (within %.0f %% of its value at the stiffest k; mean over the last cycle) from k = %s;"
+              " Z at p_max: from %s (the paper: 400 N/m)\n",
+              100 * o.plateau_tolerance, k_text(plateau).c_str(), k_text(plateau_pmax).c_str());
+  std::printf("%zu granules, x%g coarse-grained; fill %.1f s, cases %.1f s summed, sweep %.1f s wall-clock on %d job(s)\n",
+              (std::size_t)granules, o.params.coarse_grain, fill_wall_s, cpu, sweep_wall_s, o.jobs);
+
+  // sweep.csv, E_k and Z_k with their plots
+  remove_if_there(dir / "sweep.csv");
+  {
+    CsvWriter w((dir / "sweep.csv").string(),
+                {"k_N_m", "k_sim_N_m", "E_Pa", "E_loading_Pa", "z_mean_last_cycle", "z_at_pmax", "z_at_pmin",
+                 "irreversible_strain_cycle1", "irreversible_strain_last", "inertial_number_pmin", "dt_s", "steps",
+                 "simulated_s", "wall_time_s"});
+    for (const CompressionResult& r : cases)
+      w.row({r.kn_n_m, r.kn_sim_n_m, r.youngs_modulus_pa, r.youngs_modulus_loading_pa, r.z_mean_last,
+             r.z_at_pmax_last, r.z_at_pmin_last, r.cycles.front().irreversible_strain,
+             r.cycles.back().irreversible_strain, r.inertial_number_pmin, r.dt_s, (double)r.steps, r.simulated_s,
+             r.wall_s});
+  }
+  remove_if_there(dir / "E_k.csv");
+  {
+    // Simulated points first, then the fit on a log-spaced grid (NaN breaks the two lines apart)
+    CsvWriter w((dir / "E_k.csv").string(), {"k_N_m", "E_simulated_Pa", "E_power_law_fit_Pa"});
+    for (const CompressionResult& r : cases) w.row({r.kn_n_m, r.youngs_modulus_pa, kNaN});
+    if (kf.size() >= 2)
+      for (int i = 0; i <= 60; ++i) {
+        const double k = ks.front() * std::pow(ks.back() / ks.front(), i / 60.0);
+        w.row({k, kNaN, fit.a * std::pow(k, fit.b)});
+      }
+  }
+  remove_if_there(dir / "Z_k.csv");
+  {
+    CsvWriter w((dir / "Z_k.csv").string(), {"k_N_m", "z_mean_last_cycle", "z_at_pmax", "z_at_pmin"});
+    for (const CompressionResult& r : cases) w.row({r.kn_n_m, r.z_mean_last, r.z_at_pmax_last, r.z_at_pmin_last});
+  }
+  try {
+    LinePlot e;
+    e.csv_path = (dir / "E_k.csv").string();
+    e.x_column = "k_N_m";
+    e.y_columns = {"E_simulated_Pa", "E_power_law_fit_Pa"};
+    e.title = "bed modulus vs stiffness: E = " + fmt("%.4g", fit.a) + " k^" + fmt("%.3f", fit.b) +
+              "; E = 45.4 MPa at k = " + fmt("%.3g", k_target) + " N/m";
+    e.x_label = "granule stiffness k (N/m)";
+    e.y_label = "effective Young's modulus, last cycle (Pa)";
+    e.log_y = true;
+    plot_csv_columns(e, (dir / "E_k.png").string());
+    LinePlot z;
+    z.csv_path = (dir / "Z_k.csv").string();
+    z.x_column = "k_N_m";
+    z.y_columns = {"z_mean_last_cycle", "z_at_pmax", "z_at_pmin"};
+    const std::string tol = fmt("%.0f", 100 * o.plateau_tolerance) + " %";
+    z.title = "coordination number vs stiffness (last cycle); " +
+              (std::isnan(plateau) ? "no plateau: not within " + tol + " of its stiffest-k value below it"
+                                   : "within " + tol + " of its stiffest-k value from k = " + fmt("%g", plateau) +
+                                         " N/m");
+    z.x_label = "granule stiffness k (N/m)";
+    z.y_label = "coordination number";
+    plot_csv_columns(z, (dir / "Z_k.png").string());
+  } catch (const PlotError& e) {
+    logf(log, "no sweep plots: %s\n", e.what());
+  }
+
+  // sweep_summary.json
+  ordered_json j;
+  j["protocol"] = "die compression stiffness sweep (paper section 5.1.1)";
+  j["params"] = params_json(o.params);
+  j["kn_values_N_m"] = ks;
+  j["granules"] = granules;
+  ordered_json jf;
+  jf["a_Pa"] = num(fit.a);
+  jf["b"] = num(fit.b);
+  jf["r2"] = num(fit.r2);
+  jf["points"] = kf.size();
+  j["fit_E_equals_a_k_pow_b"] = jf;
+  j["target_modulus_Pa"] = o.target_modulus_pa;
+  j["k_for_target_N_m"] = num(k_target);
+  j["plateau_tolerance"] = o.plateau_tolerance;
+  j["z_plateau_k_N_m"] = num(plateau);
+  j["z_plateau_k_at_pmax_N_m"] = num(plateau_pmax);
+  j["fill_wall_s"] = fill_wall_s;
+  j["cases_wall_s_summed"] = cpu;
+  j["sweep_wall_s"] = sweep_wall_s;
+  j["jobs"] = o.jobs;
+  ordered_json jcases = ordered_json::array();
+  for (const CompressionResult& r : cases) jcases.push_back(result_json(r));
+  j["cases"] = jcases;
+  write_file_atomic((dir / "sweep_summary.json").string(), j.dump(2) + "\n");
+}
+
 int run_compression_sweep(const CompressionSweepOptions& o) {
   std::FILE* log = o.verbose ? stderr : nullptr;
   const auto t0 = Clock::now();
@@ -898,127 +1018,7 @@ int run_compression_sweep(const CompressionSweepOptions& o) {
       }
     if (rc) return rc;
 
-    // Table
-    double cpu = 0;
-    std::printf("\n%9s %11s %10s %10s %8s %8s %8s %12s %12s %10s %9s\n", "k", "k_sim", "E", "E_load", "Z mean",
-                "Z@pmax", "Z@pmin", "irr. strain", "irr. strain", "steps", "time");
-    std::printf("%9s %11s %10s %10s %8s %8s %8s %12s %12s %10s %9s\n", "(N/m)", "(N/m)", "(MPa)", "(MPa)", "", "", "",
-                "cycle 1", "last cycle", "", "(s)");
-    for (const CompressionResult& r : res) {
-      cpu += r.wall_s;
-      std::printf("%9.0f %11.0f %10.4g %10.4g %8.3f %8.3f %8.3f %12.3e %12.3e %10lld %9.1f\n", r.kn_n_m, r.kn_sim_n_m,
-                  r.youngs_modulus_pa / 1e6, r.youngs_modulus_loading_pa / 1e6, r.z_mean_last, r.z_at_pmax_last,
-                  r.z_at_pmin_last, r.cycles.front().irreversible_strain, r.cycles.back().irreversible_strain,
-                  (long long)r.steps, r.wall_s);
-    }
-
-    // E(k) = a k^b and the stiffness of the measured modulus
-    std::vector<double> kf, ef, z_mean, z_max;
-    for (const CompressionResult& r : res) {
-      if (r.youngs_modulus_pa > 0) kf.push_back(r.kn_n_m), ef.push_back(r.youngs_modulus_pa);
-      z_mean.push_back(r.z_mean_last);
-      z_max.push_back(r.z_at_pmax_last);
-    }
-    PowerLawFit fit;
-    double k_target = kNaN;
-    if (kf.size() >= 2) {
-      fit = fit_power_law(kf, ef);
-      k_target = fit.x_for(o.target_modulus_pa);
-    }
-    const double plateau = coordination_plateau(ks, z_mean, o.plateau_tolerance);
-    const double plateau_pmax = coordination_plateau(ks, z_max, o.plateau_tolerance);
-    const double wall = seconds_since(t0);
-    std::printf("\nE(k) = a k^b: a = %.4g Pa (N/m)^-b, b = %.4f, R^2 = %.4f (least squares in log-log, %zu points)\n",
-                fit.a, fit.b, fit.r2, kf.size());
-    std::printf("k giving E = %.4g MPa: %.4g N/m (extrapolated; the paper: 87e3 N/m)\n", o.target_modulus_pa / 1e6,
-                k_target);
-    auto k_text = [](double k) { return std::isnan(k) ? std::string("none (still changing at the stiffest k)") : fmt("%g N/m", k); };
-    std::printf("Z stops changing (relative change < %.0f %% between successive k, mean over the last cycle) from k = %s;"
-                " Z at p_max: from %s (the paper: 400 N/m)\n",
-                100 * o.plateau_tolerance, k_text(plateau).c_str(), k_text(plateau_pmax).c_str());
-    std::printf("%zu granules, x%g coarse-grained; fill %.1f s, cases %.1f s summed, sweep %.1f s wall-clock on %d job(s)\n",
-                (std::size_t)bed.granules, o.params.coarse_grain, bed.wall_s, cpu, wall, o.jobs);
-
-    // sweep.csv, E_k and Z_k with their plots
-    remove_if_there(dir / "sweep.csv");
-    {
-      CsvWriter w((dir / "sweep.csv").string(),
-                  {"k_N_m", "k_sim_N_m", "E_Pa", "E_loading_Pa", "z_mean_last_cycle", "z_at_pmax", "z_at_pmin",
-                   "irreversible_strain_cycle1", "irreversible_strain_last", "inertial_number_pmin", "dt_s", "steps",
-                   "simulated_s", "wall_time_s"});
-      for (const CompressionResult& r : res)
-        w.row({r.kn_n_m, r.kn_sim_n_m, r.youngs_modulus_pa, r.youngs_modulus_loading_pa, r.z_mean_last,
-               r.z_at_pmax_last, r.z_at_pmin_last, r.cycles.front().irreversible_strain,
-               r.cycles.back().irreversible_strain, r.inertial_number_pmin, r.dt_s, (double)r.steps, r.simulated_s,
-               r.wall_s});
-    }
-    remove_if_there(dir / "E_k.csv");
-    {
-      // Simulated points first, then the fit on a log-spaced grid (NaN breaks the two lines apart)
-      CsvWriter w((dir / "E_k.csv").string(), {"k_N_m", "E_simulated_Pa", "E_power_law_fit_Pa"});
-      for (const CompressionResult& r : res) w.row({r.kn_n_m, r.youngs_modulus_pa, kNaN});
-      if (kf.size() >= 2)
-        for (int i = 0; i <= 60; ++i) {
-          const double k = ks.front() * std::pow(ks.back() / ks.front(), i / 60.0);
-          w.row({k, kNaN, fit.a * std::pow(k, fit.b)});
-        }
-    }
-    remove_if_there(dir / "Z_k.csv");
-    {
-      CsvWriter w((dir / "Z_k.csv").string(), {"k_N_m", "z_mean_last_cycle", "z_at_pmax", "z_at_pmin"});
-      for (const CompressionResult& r : res) w.row({r.kn_n_m, r.z_mean_last, r.z_at_pmax_last, r.z_at_pmin_last});
-    }
-    try {
-      LinePlot e;
-      e.csv_path = (dir / "E_k.csv").string();
-      e.x_column = "k_N_m";
-      e.y_columns = {"E_simulated_Pa", "E_power_law_fit_Pa"};
-      e.title = "bed modulus vs stiffness: E = " + fmt("%.4g", fit.a) + " k^" + fmt("%.3f", fit.b) +
-                "; E = 45.4 MPa at k = " + fmt("%.3g", k_target) + " N/m";
-      e.x_label = "granule stiffness k (N/m)";
-      e.y_label = "effective Young's modulus, last cycle (Pa)";
-      e.log_y = true;
-      plot_csv_columns(e, (dir / "E_k.png").string());
-      LinePlot z;
-      z.csv_path = (dir / "Z_k.csv").string();
-      z.x_column = "k_N_m";
-      z.y_columns = {"z_mean_last_cycle", "z_at_pmax", "z_at_pmin"};
-      z.title = "coordination number vs stiffness (last cycle); " +
-                (std::isnan(plateau) ? "still changing by more than " + fmt("%.0f", 100 * o.plateau_tolerance) + " % at the stiffest k"
-                                     : "constant (< " + fmt("%.0f", 100 * o.plateau_tolerance) + " % change) from k = " +
-                                           fmt("%g", plateau) + " N/m");
-      z.x_label = "granule stiffness k (N/m)";
-      z.y_label = "coordination number";
-      plot_csv_columns(z, (dir / "Z_k.png").string());
-    } catch (const PlotError& e) {
-      logf(log, "no sweep plots: %s\n", e.what());
-    }
-
-    // sweep_summary.json
-    ordered_json j;
-    j["protocol"] = "die compression stiffness sweep (paper section 5.1.1)";
-    j["params"] = params_json(o.params);
-    j["kn_values_N_m"] = ks;
-    j["granules"] = bed.granules;
-    ordered_json jf;
-    jf["a_Pa"] = num(fit.a);
-    jf["b"] = num(fit.b);
-    jf["r2"] = num(fit.r2);
-    jf["points"] = kf.size();
-    j["fit_E_equals_a_k_pow_b"] = jf;
-    j["target_modulus_Pa"] = o.target_modulus_pa;
-    j["k_for_target_N_m"] = num(k_target);
-    j["plateau_tolerance"] = o.plateau_tolerance;
-    j["z_plateau_k_N_m"] = num(plateau);
-    j["z_plateau_k_at_pmax_N_m"] = num(plateau_pmax);
-    j["fill_wall_s"] = bed.wall_s;
-    j["cases_wall_s_summed"] = cpu;
-    j["sweep_wall_s"] = wall;
-    j["jobs"] = o.jobs;
-    ordered_json cases = ordered_json::array();
-    for (const CompressionResult& r : res) cases.push_back(result_json(r));
-    j["cases"] = cases;
-    write_file_atomic((dir / "sweep_summary.json").string(), j.dump(2) + "\n");
+    report_compression_sweep(o, res, bed.granules, bed.wall_s, seconds_since(t0));
     std::printf("outputs in %s\n", o.out_dir.c_str());
     return 0;
   } catch (...) {

@@ -118,7 +118,8 @@ struct CompressionParams {
   // whatever kn_n_m is, so that every stiffness of a sweep compresses the same packing; after the
   // strike-off the stiffness is switched to kn_n_m and the bed relaxed.
   double fill_kn_n_m = 250;           // N/m
-  double pour_solid_fraction = 0.15;  // solid fraction of the random cloud the granules fall from
+  double pour_solid_fraction = 0.15;  // most solid fraction of the random cloud the granules fall from
+                                      // (the cloud is 20 % taller than its mass needs: 0.125 on average)
   double overfill = 0.25;             // poured mass above what fills the bore at a solid fraction of 0.6
   double pour_speed_m_s = 0.5;        // initial downward speed of the cloud, m/s
   double settle_speed_m_s = 2e-3;     // settled when the rms granule speed is below this, m/s
@@ -142,7 +143,8 @@ struct CompressionParams {
   std::uint64_t seed = 2024;          // pour seed
 };
 
-// What went wrong in a run that cannot give a result (the punch never reached p_max, the bed leaked).
+// A run that cannot give a result: the pour did not fill the die, or the punch never reached p_max
+// (time limit, or a strain past 50 %).
 class CompressionError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -224,9 +226,11 @@ struct PowerLawFit {
 };
 PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y);
 
-// The stiffness above which the coordination number stops changing: the smallest k[i] such that from
-// there on every relative change |z[j+1] - z[j]| / z[j] is below `tolerance`. k must be increasing.
-// Returns NaN when even the last two values differ by more than the tolerance.
+// The stiffness above which the coordination number stops changing: the smallest k[i] from which every
+// z[j] (j >= i) is within `tolerance` (relative) of z at the stiffest k, which stands for the
+// rigid-granule limit the sweep approaches. Unlike a bound on the change between successive k, this
+// does not depend on how finely k is sampled. k must be increasing (N/m). Returns NaN when only the
+// stiffest point qualifies (no plateau within the sweep) or for fewer than two points.
 double coordination_plateau(const std::vector<double>& k, const std::vector<double>& z, double tolerance);
 
 // ---- Entry points of `tiledem protocol compression` and `tiledem protocol sweep` ----------------------
@@ -247,7 +251,7 @@ struct CompressionSweepOptions {
   // Real-granule stiffnesses, N/m, increasing: 250 to 10 000, log-spaced (ratio about 1.6).
   std::vector<double> kn_values_n_m{250, 400, 630, 1000, 1600, 2500, 4000, 6300, 10000};
   double target_modulus_pa = 45.4e6;  // measured E of the dry powder (the paper), Pa
-  double plateau_tolerance = 0.05;    // relative change of Z between successive k that counts as none
+  double plateau_tolerance = 0.05;    // Z within this (relative) of Z at the stiffest k counts as constant
   int jobs = 2;                       // cases run at once, each single-threaded (results do not depend on it)
   std::string out_dir = "out/sweep";
   bool verbose = true;
@@ -257,5 +261,13 @@ struct CompressionSweepOptions {
 // (Figure 9), Z_k.csv/.png (Figure 10), sweep_summary.json and one folder per k. Returns as
 // run_compression.
 int run_compression_sweep(const CompressionSweepOptions& options);
+
+// The sweep's table (stdout), fit, extrapolation, plateau and files (sweep.csv, E_k, Z_k,
+// sweep_summary.json in options.out_dir) from finished cases, one per options.kn_values_n_m in that
+// order; run_compression_sweep ends with it, and it re-analyses the cases of an earlier sweep.
+// `granules` of the shared bed, `fill_wall_s` and `sweep_wall_s` (s) for the timing line. Throws
+// OutputError, or std::invalid_argument when the cases do not match increasing stiffnesses.
+void report_compression_sweep(const CompressionSweepOptions& options, const std::vector<CompressionResult>& cases,
+                              std::int64_t granules, double fill_wall_s, double sweep_wall_s);
 
 }  // namespace tiledem

@@ -82,10 +82,21 @@ TEST_CASE("power-law fit and coordination plateau on known data", "[compression]
   CHECK_THROWS_AS(fit_power_law({1.0}, {2.0}), std::invalid_argument);
   CHECK_THROWS_AS(fit_power_law({1.0, 2.0}, {2.0, -1.0}), std::invalid_argument);
 
-  // Z falls with k then levels off from k = 630: changes 10 %, 8 %, then below 5 %
+  // Z falls with k then levels off towards 3.96: within 5 % of it (<= 4.158) from 630 on, within 2 %
+  // (<= 4.039) from 1600 on
   std::vector<double> z{5.0, 4.5, 4.14, 4.05, 4.0, 3.98, 3.97, 3.97, 3.96};
   CHECK(coordination_plateau(k, z, 0.05) == 630);
-  CHECK(coordination_plateau(k, z, 0.003) == 2500);  // 0.5 % from 1600 to 2500, then <= 0.25 %
+  CHECK(coordination_plateau(k, z, 0.02) == 1600);
+  // A value back outside the band further up counts: the plateau starts after it
+  std::vector<double> z_bump = z;
+  z_bump[5] = 4.2;
+  CHECK(coordination_plateau(k, z_bump, 0.05) == 4000);
+  // Z drifting 4 % per step never levels off: only the stiffest point is "within", so no plateau;
+  // a bound of 5 % between successive k would call all of it constant
+  std::vector<double> drift;
+  for (std::size_t i = 0; i < k.size(); ++i) drift.push_back(4.8 * std::pow(0.96, (double)i));
+  CHECK(std::isnan(coordination_plateau(k, drift, 0.03)));
+  CHECK(coordination_plateau(k, drift, 0.05) == 6300);
   CHECK(std::isnan(coordination_plateau({1, 2}, {4.0, 3.0}, 0.05)));
 }
 
