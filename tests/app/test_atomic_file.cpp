@@ -8,26 +8,15 @@
 #include <fstream>
 #include <sstream>
 
+#include "test_files.h"
 #include "atomic_file.h"
 
 using namespace tiledem;
+using tiledem::test::scratch;
+using tiledem::test::slurp;
 namespace fs = std::filesystem;
 
 namespace {
-
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::path(TILEDEM_BINARY_DIR) / "test_app_out" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::size_t files_in(const fs::path& d) {
   return static_cast<std::size_t>(std::distance(fs::directory_iterator(d), fs::directory_iterator()));

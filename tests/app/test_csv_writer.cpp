@@ -7,27 +7,16 @@
 #include <limits>
 #include <sstream>
 
+#include "test_files.h"
 #include "atomic_file.h"
 #include "csv_writer.h"
 
 using namespace tiledem;
+using tiledem::test::scratch;
+using tiledem::test::slurp;
 namespace fs = std::filesystem;
 
 namespace {
-
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::path(TILEDEM_BINARY_DIR) / "test_app_out" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 const std::vector<std::string> kColumns = {"t_s", "kinetic_energy_J", "punch_force_N"};
 

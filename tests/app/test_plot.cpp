@@ -6,21 +6,17 @@
 #include <filesystem>
 #include <fstream>
 
+#include "test_files.h"
 #include "atomic_file.h"
 #include "csv_writer.h"
 #include "plot.h"
 
 using namespace tiledem;
+using tiledem::test::scratch;
+using tiledem::test::slurp;
 namespace fs = std::filesystem;
 
 namespace {
-
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::path(TILEDEM_BINARY_DIR) / "test_app_out" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 // A PNG file: the 8-byte signature, an IHDR chunk, and its width and height (big-endian).
 bool png_size(const fs::path& p, int& w, int& h) {

@@ -21,6 +21,7 @@
 #include <sstream>
 #include <string>
 
+#include "test_files.h"
 #include "case_file.h"
 #include "contact_model.h"
 #include "csv_writer.h"
@@ -29,24 +30,12 @@
 #include "runner.h"
 
 using namespace tiledem;
+using tiledem::test::scratch;
+using tiledem::test::slurp;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::path(TILEDEM_BINARY_DIR) / "test_app_out" / "runner" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // A 6 x 6 mm open box, 300 granules of 0.6-0.8 mm poured in two batches (the region holds about 200),
 // a servo plane punch that presses to 200 Pa and lifts to 20 Pa once, then a strike-off.
@@ -163,7 +152,7 @@ bool bitwise_equal(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 
 TEST_CASE("a tiny case runs to the end and writes every output, readable by VTK", "[runner]") {
   OneThread one_thread;
-  const fs::path out = scratch("complete");
+  const fs::path out = scratch("runner/complete");
   std::ostringstream log;
   RunOptions o = quiet(out, log);
   o.plots = gnuplot_available();
@@ -230,7 +219,7 @@ TEST_CASE("a tiny case runs to the end and writes every output, readable by VTK"
 TEST_CASE("a run stopped at a checkpoint and restarted is bit-identical to an uninterrupted one", "[runner][restart]") {
   OneThread one_thread;
   const CaseConfig cfg = load(tiny_case());
-  const fs::path a = scratch("uninterrupted");
+  const fs::path a = scratch("runner/uninterrupted");
   std::ostringstream log;
   Runner ra(cfg, quiet(a, log));
   REQUIRE(ra.run().status == RunStatus::completed);
@@ -240,7 +229,7 @@ TEST_CASE("a run stopped at a checkpoint and restarted is bit-identical to an un
   // (t = 0.05 s, the servo moving), as a kill right after a checkpoint would
   for (int stop_after : {1, 5}) {
     INFO("stopped after checkpoint " << stop_after);
-    const fs::path b = scratch("restarted_" + std::to_string(stop_after));
+    const fs::path b = scratch("runner/restarted_" + std::to_string(stop_after));
     {
       RunOptions o = quiet(b, log);
       o.stop_after_checkpoints = stop_after;
@@ -276,7 +265,7 @@ TEST_CASE("a run stopped at a checkpoint and restarted is bit-identical to an un
 
 TEST_CASE("a restart refuses a missing checkpoint and a changed case", "[runner][restart]") {
   OneThread one_thread;
-  const fs::path d = scratch("refusals");
+  const fs::path d = scratch("runner/refusals");
   std::ostringstream log;
   RunOptions o = quiet(d, log);
   o.restart = true;
@@ -303,7 +292,7 @@ TEST_CASE("a restart refuses a missing checkpoint and a changed case", "[runner]
 TEST_CASE("a runaway granule ends the run as failed, naming it, and keeps the outputs", "[runner][blowup]") {
   OneThread one_thread;
   // 500 m/s down: 2.4 mm per step against a 0.3 mm radius
-  const fs::path out = scratch("blowup");
+  const fs::path out = scratch("runner/blowup");
   std::ostringstream log;
   Tiny c;
   c.velocity = "[0, 0, -500]";
@@ -338,13 +327,13 @@ TEST_CASE("an explicit time step just below the stability limit is accepted, one
   {
     char yaml[64];
     std::snprintf(yaml, sizeof yaml, "time_step: {dt_s: %.17g}\n", 0.999 * limit);
-    Runner r(load(tiny_case({yaml})), quiet(scratch("dt_ok"), log));
+    Runner r(load(tiny_case({yaml})), quiet(scratch("runner/dt_ok"), log));
     CHECK(r.time_step() == 0.999 * limit);
   }
   {
     char yaml[64];
     std::snprintf(yaml, sizeof yaml, "time_step: {dt_s: %.17g}\n", 1.001 * limit);
-    CHECK_THROWS_AS(Runner(load(tiny_case({yaml})), quiet(scratch("dt_above"), log)), ConfigError);
+    CHECK_THROWS_AS(Runner(load(tiny_case({yaml})), quiet(scratch("runner/dt_above"), log)), ConfigError);
   }
   // An absurd stiffness with a fixed dt: refused, with the limit in the message
   Tiny c;
@@ -356,7 +345,7 @@ TEST_CASE("an explicit time step just below the stability limit is accepted, one
   char lim[32];
   std::snprintf(lim, sizeof lim, "%.4g", stiff_limit);
   try {
-    Runner r(stiff, quiet(scratch("dt_stiff"), log));
+    Runner r(stiff, quiet(scratch("runner/dt_stiff"), log));
     FAIL("dt = 1e-6 s was accepted with k = 1e12 N/m");
   } catch (const ConfigError& e) {
     INFO(e.what());

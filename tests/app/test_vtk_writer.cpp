@@ -11,21 +11,17 @@
 #include <random>
 #include <sstream>
 
+#include "test_files.h"
 #include "atomic_file.h"
 #include "vtk_writer.h"
 
 using namespace tiledem;
+using tiledem::test::scratch;
+using tiledem::test::slurp;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::path(TILEDEM_BINARY_DIR) / "test_app_out" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 // Run read_vtk.py on `file`; the parsed JSON, or null with the reason in `err`.
 json read_back(const fs::path& file, std::string& err) {
