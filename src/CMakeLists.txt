@@ -12,6 +12,8 @@ file(GLOB APP_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 add_library(tiledem_app STATIC ${APP_SRC})
 target_include_directories(tiledem_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app)
 target_link_libraries(tiledem_app PUBLIC tiledem_engine PRIVATE yaml-cpp nlohmann_json::nlohmann_json tiledem_meshcheck tiledem_sdf)
+# The one place the version is written: project(VERSION) at the top level
+target_compile_definitions(tiledem_app PRIVATE TILEDEM_VERSION="${PROJECT_VERSION}")
 
 add_executable(tiledem ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 target_link_libraries(tiledem PRIVATE tiledem_app CLI11::CLI11 tiledem_meshcheck tiledem_sdf)

@@ -15,7 +15,6 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
-#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 
@@ -304,9 +303,9 @@ std::string section_picture(const Particles& p, double t_s, const std::string& p
 
 const char* tiledem_version() {
 #ifdef TILEDEM_VERSION
-  return TILEDEM_VERSION;
+  return TILEDEM_VERSION;  // project(VERSION) in CMakeLists.txt
 #else
-  return "0.1.0";
+  return "unknown";
 #endif
 }
 
@@ -363,21 +362,15 @@ struct Runner::Impl {
   double session_wall0 = 0;   // wall clock when run() started the loop, s
   double stage_wall0 = 0;     // wall clock when the current stage (or its continuation) started, s
 
-  // Messages. While a progress bar is on the terminal they wait for the next stage start (or the
-  // end), then clear the bar line and print: the bar is redrawn below them at the next update.
-  bool buffer_messages = false;
-  std::vector<std::string> pending;
+  // Messages. While a progress bar shares the terminal they go through it: the bar line is erased,
+  // the message printed, and the bar redrawn below it at the next update.
+  Progress* bar = nullptr;
   void say(const std::string& line) {
-    if (buffer_messages) {
-      pending.push_back(line);
+    if (bar && clear_line) {
+      bar->message(line, log);
       return;
     }
     *log << line << "\n";
-    log->flush();
-  }
-  void flush_messages() {
-    for (const std::string& line : pending) *log << (clear_line ? "\r\033[K" : "") << line << "\n";
-    pending.clear();
     log->flush();
   }
 
@@ -480,18 +473,21 @@ void Runner::Impl::set_time_step() {
   stable_limit = info.stable_limit;
   if (cfg.time_step.dt_s) {
     dt = *cfg.time_step.dt_s;
-    if (info.stable_limit > 0 && dt > info.stable_limit)
-      throw ConfigError(cfg.file + ": time_step.dt_s = " + fmt("%.4g", dt) + " s is above the stability limit " +
-                        fmt("%.4g", info.stable_limit) + " s of the stiffest contact (k = " + fmt("%.4g", info.k_max) +
-                        " N/m, m_eff = " + fmt("%.4g", info.m_eff_min) + " kg of the smallest, lightest granules); "
-                        "the contact time is " + fmt("%.4g", info.contact_time) + " s: use dt_s <= t_c / 20 = " +
-                        fmt("%.4g", info.contact_time / 20) + " s, or leave dt_s out to use safety x t_c");
+    try {
+      eng->set_time_step(dt, info);
+    } catch (const ConfigError& e) {
+      throw ConfigError(cfg.file + ": time_step.dt_s: " + e.what() + ", or leave dt_s out to use safety x t_c");
+    }
   } else {
     if (!(info.contact_time > 0))
       throw ConfigError(cfg.file + ": cannot derive a time step: no contact pair has a stiffness; give time_step.dt_s");
     dt = cfg.time_step.safety * info.contact_time;
+    try {
+      eng->set_time_step(dt, info);
+    } catch (const ConfigError& e) {
+      throw ConfigError(cfg.file + ": time_step.safety: " + e.what());
+    }
   }
-  eng->set_time_step(dt);
 }
 
 void Runner::Impl::prepare_outputs() {
@@ -910,13 +906,10 @@ RunSummary Runner::Impl::summary(bool with_current_stage) const {
 
 void Runner::Impl::write_summary_status(const RunSummary& s, const std::string& status, const std::string& message) {
   // summary.json with the run's status first ("running" while checkpoints are written)
-  using nlohmann::ordered_json;
-  ordered_json body = ordered_json::parse(summary_json(s));
-  ordered_json j;
-  j["status"] = status;
-  if (!message.empty()) j["message"] = message;
-  for (auto it = body.begin(); it != body.end(); ++it) j[it.key()] = it.value();
-  write_file_atomic(summary_path, j.dump(2) + "\n");
+  RunSummary with = s;
+  with.status = status;
+  with.message = message;
+  write_summary(summary_path, with);
 }
 
 void Runner::Impl::print_timers(double loop_wall) const {
@@ -1013,13 +1006,16 @@ RunResult Runner::run() {
     m.say("time step " + fmt("%.4g", m.dt) + " s (contact time " + fmt("%.4g", m.contact_time) + " s, stability limit " +
           fmt("%.4g", m.stable_limit) + " s), skin " + fmt("%.4g", m.eng->skin() * 1e3) + " mm, " +
           std::to_string(m.eng->walls().size()) + " walls, output in " + m.out);
-  m.buffer_messages = m.clear_line;
+  m.bar = &progress;
+  struct Detach {
+    Impl& m;
+    ~Detach() { m.bar = nullptr; }  // the bar lives only as long as this loop
+  } detach{m};
 
   auto finish_loop = [&]() {
     progress.update(m.st.stage_started ? m.eng->time() - m.st.stage_t0 : 0.0, m.eng->steps(), m.granules());
-    m.flush_messages();
-    m.buffer_messages = false;
     progress.finish();
+    m.bar = nullptr;
     m.print_timers(m.session_wall());
   };
   try {
@@ -1032,7 +1028,6 @@ RunResult Runner::run() {
     while (m.st.stage < nstages) {
       const StageConfig& sc = m.stage_cfg();
       progress.start_stage(sc.name, sc.duration_s > 0 ? sc.duration_s : sc.max_duration_s);
-      m.flush_messages();
       m.stage_wall0 = wall_clock();
       if (!m.st.stage_started) m.begin_stage();
       progress.update(m.eng->time() - m.st.stage_t0, m.eng->steps(), m.granules());

@@ -30,7 +30,7 @@
 
 namespace tiledem {
 
-// tiledem's version ("0.1.0").
+// tiledem's version, from project(VERSION) in CMakeLists.txt (e.g. "0.1.0").
 const char* tiledem_version();
 
 // Where distance fields are cached by default: $XDG_CACHE_HOME/tiledem/sdf, else

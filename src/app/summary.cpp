@@ -22,6 +22,8 @@ ordered_json rate(double amount, double seconds) {
 
 std::string summary_json(const RunSummary& s) {
   ordered_json j;
+  if (!s.status.empty()) j["status"] = s.status;
+  if (!s.message.empty()) j["message"] = s.message;
   j["version"] = s.version;
   j["case_file"] = s.case_file;
   j["threads"] = s.threads;

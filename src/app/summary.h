@@ -20,6 +20,8 @@ struct StageSummary {
 };
 
 struct RunSummary {
+  std::string status;            // running | completed | interrupted | stopped | failed ("" : not written)
+  std::string message;           // why a run failed or stopped ("" : not written)
   std::string version;           // tiledem version
   std::string case_file;
   std::int64_t steps = 0;        // time steps of the whole run
@@ -35,7 +37,7 @@ struct RunSummary {
   std::map<std::string, double> metrics;  // extra named results, unit suffix in the name
 };
 
-// The summary as pretty-printed JSON (2-space indent). Adds `particle_steps_per_s` (particle_steps
+// The summary as pretty-printed JSON (2-space indent), `status` and `message` first when set. Adds `particle_steps_per_s` (particle_steps
 // / wall_time_s; null when no wall time passed) and per stage `steps_per_s`. Non-finite numbers
 // are written as null.
 std::string summary_json(const RunSummary& s);

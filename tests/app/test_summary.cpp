@@ -71,3 +71,18 @@ TEST_CASE("summary of a run that did not start, and the atomic write", "[summary
   CHECK(nlohmann::json::parse(in)["steps"] == 5);
   CHECK(std::distance(fs::directory_iterator(dir), fs::directory_iterator()) == 1);
 }
+
+TEST_CASE("summary.json leads with the status and the failure message", "[summary]") {
+  RunSummary s;
+  s.version = "0.1.0";
+  CHECK(nlohmann::ordered_json::parse(summary_json(s)).begin().key() == "version");  // no status: none written
+  s.status = "failed";
+  s.message = "granule 12 at (0.1, 0.2, \xff) m";  // message text from the engine may hold bad UTF-8
+  const nlohmann::ordered_json j = nlohmann::ordered_json::parse(summary_json(s));
+  auto it = j.begin();
+  CHECK(it.key() == "status");
+  CHECK(*it == "failed");
+  ++it;
+  CHECK(it.key() == "message");
+  CHECK(it->get<std::string>().rfind("granule 12 at", 0) == 0);
+}
