@@ -200,6 +200,17 @@ void Progress::emit(double now) {
   last_out_psteps_ = particle_steps_;
 }
 
+void Progress::message(const std::string& line, std::ostream* to) {
+  if (drawn_) {
+    *out_ << "\r\033[K";  // carriage return, erase to the end of the line
+    out_->flush();
+    drawn_ = 0;
+  }
+  std::ostream& o = to ? *to : *out_;
+  o << line << '\n';
+  o.flush();
+}
+
 std::string Progress::finish() {
   const double now = opt_.clock();
   if (terminal_ && !stage_.empty()) emit(now);

@@ -71,6 +71,10 @@ class Progress {
   // granules now. Cheap: call it every step; output is throttled. The particle-steps are
   // accumulated from successive calls (granules x new steps).
   void update(double stage_sim_time_s, std::int64_t steps, std::int64_t granules);
+  // Print `line` (and a newline) now without garbling the bar: on a terminal the bar line is erased
+  // first and redrawn at the next update. `to` (null: the progress stream) may be another stream
+  // that shares the terminal, e.g. std::cout while the bar is on std::cerr.
+  void message(const std::string& line, std::ostream* to = nullptr);
   // End the bar line and print the loop summary line (wall time since construction); returns it.
   std::string finish();
 

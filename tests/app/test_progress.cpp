@@ -142,3 +142,35 @@ TEST_CASE("terminal mode: one line redrawn in place, throttled", "[progress]") {
   CHECK(line == "Loop time of 2 s on 1 thread for 512 steps with 1012 granules; 193k particle-steps/s");
   CHECK_THAT(out.str(), Catch::EndsWith("\n" + line + "\n"));
 }
+
+TEST_CASE("a message erases the bar, prints at once, and the bar comes back below it", "[progress]") {
+  double now = 0.0;
+  std::ostringstream bar_out, msg_out;
+  ProgressOptions o;
+  o.out = &bar_out;
+  o.terminal = 1;
+  o.width = 100;
+  o.redraw_interval_s = 0.25;
+  o.clock = [&] { return now; };
+  Progress p(o);
+  p.start_stage("fill", 1.0);
+  const std::size_t drawn = bar_out.str().size();
+  REQUIRE(drawn > 0);
+  p.message("checkpoint written", &msg_out);  // the message stream differs from the bar's (stdout vs stderr)
+  CHECK(bar_out.str().substr(drawn) == "\r\033[K");
+  CHECK(msg_out.str() == "checkpoint written\n");
+  now = 0.5;
+  p.update(0.1, 10, 100);
+  const std::string after = bar_out.str().substr(drawn + 4);
+  CHECK(after.rfind("\rfill [", 0) == 0);  // redrawn from column 0, no padding for a line no longer there
+  CHECK(after.find(' ', after.size() - 1) == std::string::npos);
+  // Without a bar on screen (log mode) the message is a plain line
+  std::ostringstream log_out;
+  ProgressOptions ol;
+  ol.out = &log_out;
+  ol.terminal = 0;
+  ol.clock = [&] { return now; };
+  Progress pl(ol);
+  pl.message("note: x");
+  CHECK(log_out.str() == "note: x\n");
+}
