@@ -84,11 +84,10 @@ TimeStepInfo Engine::time_step_info() const {
   return time_step_info(model_, rmin, mmin, impact_speed_);
 }
 
-void Engine::set_time_step(double dt) {
+void Engine::set_time_step(double dt, const TimeStepInfo& info) {
   if (!(dt > 0)) throw ConfigError("time step must be > 0 s (got " + fmt("%g", dt) + ")");
-  TimeStepInfo info = time_step_info();
   if (info.stable_limit > 0 && dt > info.stable_limit)
-    throw ConfigError("time step dt = " + fmt("%.4g", dt) + " s is above the stability limit " +
+    throw ConfigError("dt = " + fmt("%.4g", dt) + " s is above the stability limit " +
                       fmt("%.4g", info.stable_limit) + " s of the stiffest contact (k = " +
                       fmt("%.4g", info.k_max) + " N/m, m_eff = " + fmt("%.4g", info.m_eff_min) +
                       " kg); the contact time is " + fmt("%.4g", info.contact_time) +

@@ -73,7 +73,11 @@ class Engine {
   // Hertz stiffness is taken at `impact_speed` (m/s).
   static TimeStepInfo time_step_info(const ContactModel& m, double r_min, double m_min, double impact_speed);
   void set_hertz_impact_speed(double v) { impact_speed_ = v; }
-  void set_time_step(double dt);
+  // Set the time step (s), checked against `limit`: the caller's analysis, e.g. the static
+  // time_step_info from the sieve before any granule exists. Throws ConfigError giving the limit.
+  void set_time_step(double dt, const TimeStepInfo& limit);
+  // The same, checked against the granules and pairs present now.
+  void set_time_step(double dt) { set_time_step(dt, time_step_info()); }
   double dt() const { return s_.dt; }
   double time() const { return time_; }
   void set_time(double t) { time_ = t; }

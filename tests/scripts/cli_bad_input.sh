@@ -65,7 +65,7 @@ expect 2 "no_such_case.yaml" -- "$tiledem" run no_such_case.yaml
 
 # An explicit dt above the stability limit of an absurd stiffness: refused with the limit
 make_case stiff.yaml 1.0e12 "time_step: {dt_s: 1.0e-6}" "" "[0, 0, 0]"
-expect 2 "stiff.yaml: time_step.dt_s = 1e-06 s is above the stability limit [0-9.e-]+ s" -- "$tiledem" run stiff.yaml
+expect 2 "stiff.yaml: time_step.dt_s: dt = 1e-06 s is above the stability limit [0-9.e-]+ s" -- "$tiledem" run stiff.yaml
 
 # Meshes: missing, truncated (the file is named)
 make_case nomesh.yaml 400 "" "- {name: plate, kind: mesh, material: steel, file: missing_plate.stl}" "[0, 0, 0]"
