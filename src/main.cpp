@@ -141,7 +141,7 @@ int cmd_bench(std::int64_t granules, std::int64_t steps, bool rolling, const std
   }
   if (!reference_bed)
     std::printf("(the LAMMPS reference is for the default 50544-granule bed without rolling resistance)\n");
-  std::printf("median of %d repetitions of %lld steps; speed-up against %d thread%s\n", o.repeats,
+  std::printf("median of %d repetitions of %lld steps (thread counts taken in turn); speed-up against %d thread%s\n", o.repeats,
               static_cast<long long>(o.steps), base_threads, base_threads == 1 ? "" : "s");
   return 0;
 }

@@ -199,11 +199,13 @@ BenchReport run_bench(const BenchOptions& opt) {
   rep.bytes_per_granule = (double)eng.memory_bytes() / rep.granules;
 
   int max_threads = omp_get_max_threads();
-  for (int t : opt.threads) {
-    BenchResult br;
-    br.threads = t;
-    omp_set_num_threads(t);
-    for (int r = 0; r < opt.repeats; ++r) {
+  // Repetitions round-robin over the thread counts (1, 2, 1, 2, ...): on a shared machine a burst of
+  // load then hits every thread count alike, and the speed-up is a ratio of like with like.
+  rep.results.resize(opt.threads.size());
+  for (std::size_t k = 0; k < opt.threads.size(); ++k) rep.results[k].threads = opt.threads[k];
+  for (int r = 0; r < opt.repeats; ++r)
+    for (BenchResult& br : rep.results) {
+      omp_set_num_threads(br.threads);
       std::istringstream in(state);
       eng.load(in);
       eng.run(100);  // warm-up
@@ -212,10 +214,12 @@ BenchReport run_bench(const BenchOptions& opt) {
       double el = omp_get_wtime() - t0;
       br.samples.push_back((double)rep.granules * opt.steps / el);
     }
+  for (BenchResult& br : rep.results) {
     br.particle_steps_per_s = median(br.samples);
     if (opt.verbose)
-      std::fprintf(stderr, "bench: %d thread(s): %.3g particle-steps/s (median of %d)\n", t, br.particle_steps_per_s, opt.repeats);
-    rep.results.push_back(br);
+      std::fprintf(stderr, "bench: %d thread(s): %.3g particle-steps/s (median of %d, range %.3g-%.3g)\n", br.threads,
+                   br.particle_steps_per_s, opt.repeats, *std::min_element(br.samples.begin(), br.samples.end()),
+                   *std::max_element(br.samples.begin(), br.samples.end()));
   }
   omp_set_num_threads(max_threads);
   return rep;
