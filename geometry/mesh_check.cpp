@@ -104,7 +104,9 @@ std::vector<std::size_t> weld(const std::vector<Vec3>& in, double tol, std::vect
   // Hash grid of cell size tol: a neighbour within tol lies in one of the 27 cells around
   struct CellHash {
     std::size_t operator()(const std::array<std::int64_t, 3>& c) const {
-      return std::size_t(c[0] * 73856093LL ^ c[1] * 19349663LL ^ c[2] * 83492791LL);
+      // Unsigned arithmetic: the products wrap by definition (signed overflow would be UB)
+      return std::size_t(std::uint64_t(c[0]) * 73856093u ^ std::uint64_t(c[1]) * 19349663u ^
+                         std::uint64_t(c[2]) * 83492791u);
     }
   };
   std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::size_t>, CellHash> grid;

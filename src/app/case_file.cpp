@@ -1,7 +1,9 @@
 #include "case_file.h"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -29,6 +31,41 @@ Where where(const YAML::Node& n) {
   YAML::Mark m = n.Mark();
   if (m.is_null() || m.line < 0) return {};
   return {m.line + 1, m.column + 1};
+}
+
+// Where each YAML document of a stream starts. yaml-cpp 0.7 (Debian 12) loops for ever, allocating,
+// in YAML::LoadAll on some malformed streams, e.g. a lone "," (jbeder/yaml-cpp#1040; fixed upstream
+// in 0.8.0 by #1319): its parser then reports document after document at the same token. Here the
+// documents are walked with an event handler that records only where each one starts, and the walk
+// stops when a document starts where the previous one did; `stuck` is set then (a syntax error at
+// that mark). Found by the case-file fuzzer (tests/fuzz/fuzz_case.cpp).
+struct DocumentStarts : YAML::EventHandler {
+  std::vector<YAML::Mark> starts;
+  void OnDocumentStart(const YAML::Mark& m) override { starts.push_back(m); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+std::vector<YAML::Mark> document_starts(const std::string& yaml, bool& stuck) {
+  std::istringstream in(yaml);
+  YAML::Parser parser(in);
+  DocumentStarts h;
+  stuck = false;
+  while (parser.HandleNextDocument(h)) {
+    const std::size_t n = h.starts.size();
+    if (n >= 2 && h.starts[n - 1].pos == h.starts[n - 2].pos) {
+      h.starts.pop_back();
+      stuck = true;
+      break;
+    }
+  }
+  return h.starts;
 }
 
 // Problems found while filling the config (after the schema check passed).
@@ -621,20 +658,28 @@ CaseConfig parse_root(const YAML::Node& doc, const std::string& name, const std:
 
 CaseConfig load_case_from_string(const std::string& yaml, const std::string& name_for_messages,
                                  const std::string& base_dir) {
-  std::vector<YAML::Node> docs;
+  YAML::Node root;
   try {
-    docs = YAML::LoadAll(yaml);
+    bool stuck = false;
+    const std::vector<YAML::Mark> starts = document_starts(yaml, stuck);
+    if (stuck) {
+      const YAML::Mark& m = starts.back();
+      const char c = m.pos >= 0 && (std::size_t)m.pos < yaml.size() ? yaml[m.pos] : ' ';
+      throw CaseError({{name_for_messages, m.line + 1, m.column + 1, "",
+                        std::string("YAML syntax error: unexpected ") +
+                            (std::isprint((unsigned char)c) ? std::string("'") + c + "'" : std::string("character")) +
+                            " where a value or a key should start"}});
+    }
+    // One document: a second one would be silently ignored otherwise
+    if (starts.size() > 1)
+      throw CaseError({{name_for_messages, starts[1].line + 1, starts[1].column + 1, "",
+                        "the file holds " + std::to_string(starts.size()) + " YAML documents (`---`); a case is one"}});
+    root = YAML::Load(yaml);
   } catch (const YAML::Exception& e) {
     int line = e.mark.is_null() ? 0 : e.mark.line + 1, col = e.mark.is_null() ? 0 : e.mark.column + 1;
     throw CaseError({{name_for_messages, line, col, "", "YAML syntax error: " + e.msg}});
   }
-  // One document: a second one would be silently ignored otherwise
-  if (docs.size() > 1) {
-    Where w = where(docs[1]);
-    throw CaseError({{name_for_messages, w.line, w.column, "",
-                      "the file holds " + std::to_string(docs.size()) + " YAML documents (`---`); a case is one"}});
-  }
-  return parse_root(docs.empty() ? YAML::Node() : docs[0], name_for_messages, base_dir);
+  return parse_root(root, name_for_messages, base_dir);
 }
 
 CaseConfig load_case(const std::string& path) {

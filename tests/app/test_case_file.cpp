@@ -253,6 +253,11 @@ TEST_CASE("source seeds left out are distinct and follow the case seed", "[case]
 
 TEST_CASE("syntax errors, unreadable files and empty files are CaseErrors with a location", "[case]") {
   CHECK_THAT(problem("materials: [a\n"), Catch::StartsWith("case.yaml:2:1: YAML syntax error"));
+  // A stray comma where a document should start: yaml-cpp 0.7's LoadAll loops for ever on it (found
+  // by tests/fuzz/fuzz_case.cpp); it is a syntax error at the comma, returned at once
+  CHECK(problem(",") == "case.yaml:1:1: YAML syntax error: unexpected ',' where a value or a key should start");
+  CHECK_THAT(problem(", 0.012]\n  x: 1\n"), Catch::StartsWith("case.yaml:1:1: YAML syntax error"));
+  CHECK_THAT(problem("description: x\n,\n"), Catch::StartsWith("case.yaml:") && Catch::Contains("YAML syntax error"));
   CHECK(problem("") == "case.yaml: the case file is empty");
   CHECK(problem("# only a comment\n") == "case.yaml: the case file is empty");
   CHECK(problem("- 1\n- 2\n") == "case.yaml:1:1: expected a map of `key: value` entries, got a list");
@@ -535,7 +540,8 @@ TEST_CASE("hostile YAML fails with CaseError", "[case][fuzz]") {
   // An alias to a valid node is just that node
   CHECK(load("description: &g granule\nmaterials:\n  - name: *g\n" + kMinimal.substr(kMinimal.find("sieve")))
             .materials[0].name == "granule");
-  CHECK(problem(kMinimal + "---\nseed: 2\n") == "case.yaml:11:1: the file holds 2 YAML documents (`---`); a case is one");
+  // The location is the second document's `---`
+  CHECK(problem(kMinimal + "---\nseed: 2\n") == "case.yaml:10:1: the file holds 2 YAML documents (`---`); a case is one");
 }
 
 TEST_CASE("mutated case files fail only with CaseError", "[case][fuzz]") {
