@@ -18,9 +18,34 @@
 #include <functional>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <system_error>
 #include <unordered_map>
 #include <vector>
+
+namespace tiledem {
+namespace {
+// An assertion inside assimp failed (see Assimp::aiAssertViolation below).
+struct AssimpAssertion : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+}  // namespace
+}  // namespace tiledem
+
+// Debian's assimp 5.2.5 is built with its assertions on, and a failed one calls abort(): a malformed
+// file could kill the program (found by tests/fuzz/fuzz_mesh.cpp: an OFF file whose header promises
+// more faces than it holds aborts in the triangulation step). Upstream lets the handler be replaced
+// (setAiAssertHandler), but Debian neither installs that header nor exports the setter, so the
+// function assimp calls on a failed assertion is defined here, and the dynamic linker binds
+// libassimp's call to it: it throws, load_mesh turns that into a MeshError naming the file.
+// tests/geometry/test_mesh_io.cpp checks that the binding holds.
+namespace Assimp {
+void aiAssertViolation(const char* failedExpression, const char* file, int line);
+void aiAssertViolation(const char* failedExpression, const char* file, int line) {
+  throw tiledem::AssimpAssertion(std::string("internal check failed: ") + failedExpression + " in " + file + ":" +
+                                 std::to_string(line));
+}
+}  // namespace Assimp
 
 namespace tiledem {
 namespace {
@@ -187,8 +212,15 @@ TriMesh load_mesh(const std::string& path, const MeshPlacement& placement) {
   imp.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
                                                      aiComponent_COLORS | aiComponent_TEXCOORDS);
   imp.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene =
-      imp.ReadFile(path, aiProcess_Triangulate | aiProcess_RemoveComponent | aiProcess_SortByPType);
+  // ValidateDataStructure: assimp checks what its importer built (face counts, indices in range)
+  // before the other steps use it, and refuses a broken scene with a message.
+  const aiScene* scene = nullptr;
+  try {
+    scene = imp.ReadFile(path, aiProcess_ValidateDataStructure | aiProcess_Triangulate | aiProcess_RemoveComponent |
+                                   aiProcess_SortByPType);
+  } catch (const AssimpAssertion& e) {
+    fail(path, std::string("unreadable mesh: assimp gave up on it (") + e.what() + ")");
+  }
   if (!scene) fail(path, std::string("unreadable or unknown mesh format: ") + imp.GetErrorString());
 
   // Non-finite coordinates (before welding, so that the index is the file's corner index)

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <assimp/Importer.hpp>
+
 #include "mesh_check.h"
 #include "mesh_io.h"
 
@@ -300,6 +302,14 @@ TEST_CASE("load_mesh names the file and the defect for every bad file", "[mesh_i
     CHECK_THAT(mesh_error([&] { load_mesh(path); }),
                Catch::Contains("notes.xyzmesh") && Catch::Contains("unreadable or unknown mesh format"));
   }
+  SECTION("OFF whose header promises more faces than it holds") {
+    // Found by tests/fuzz/fuzz_mesh.cpp: assimp's OFF importer leaves faces without corners, and its
+    // triangulation step then fails an assertion that aborted the program; assimp's own validation
+    // step now refuses the scene first
+    const std::string path = tmp().file("short.off");
+    write_text(path, "OFF\n8 62 1\n4 4 5 6 7\n4 0 1 5 4\n4 1 2 6 5\n4 2 3 7 6\n4 3 0 4 7\n");
+    CHECK_THAT(mesh_error([&] { load_mesh(path); }), Catch::Contains("short.off") && Catch::Contains("unreadable"));
+  }
   SECTION("garbage PLY") {
     const std::string path = tmp().file("garbage.ply");
     write_text(path, "ply\nformat ascii 1.0\nelement vertex 3\nend_header\nnot numbers at all\n");
@@ -337,4 +347,13 @@ TEST_CASE("save_stl refuses a mesh with a bad index and leaves no file behind", 
   CHECK_THAT(mesh_error([&] { save_stl(bad, path); }), Catch::Contains("bad_index.stl") && Catch::Contains("vertex 3"));
   CHECK_FALSE(fs::exists(path));
   CHECK_FALSE(fs::exists(path + ".tmp"));
+}
+
+TEST_CASE("a failed assertion inside assimp is an exception, not an abort", "[mesh_io]") {
+  // Importer::GetImporter(nullptr) fails the assertion `nullptr != szExtension` in Debian's assimp
+  // (built with its assertions on). mesh_io.cpp defines the function assimp calls then, so that it
+  // throws instead of calling abort(); if the dynamic linker stopped binding libassimp's call to our
+  // definition, this test would abort rather than pass.
+  Assimp::Importer imp;
+  CHECK_THROWS_WITH(imp.GetImporter(static_cast<const char*>(nullptr)), Catch::Contains("internal check failed"));
 }
