@@ -6,6 +6,8 @@
 // self-intersections -> outward orientation -> measures -> back to TriMesh.
 #include "mesh_check.h"
 
+#include <CGAL/Cartesian_converter.h>
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
 #include <CGAL/Polygon_mesh_processing/measure.h>
@@ -204,25 +206,32 @@ std::size_t count_border_edges(const SM& sm, Vec3* first) {
   return n;
 }
 
-// Where two triangles intersect (a point of their intersection; the first triangle's centroid if the
-// inexact construction finds none).
+// Where two triangles intersect, for the message: a point of their intersection, constructed with the
+// exact kernel (with the inexact-construction kernel, CGAL::intersection of nearly coplanar triangles
+// can form a non-finite point and then raise SIGFPE in GMP while converting it to an exact number;
+// found by tests/fuzz/fuzz_mesh.cpp on a small binary STL). Runs once, for the first pair only.
 Vec3 intersection_location(const SM& sm, SM::Face_index f, SM::Face_index g) {
-  auto tri = [&sm](SM::Face_index face) {
+  using EK = CGAL::Exact_predicates_exact_constructions_kernel;
+  const CGAL::Cartesian_converter<K, EK> to_exact;
+  auto tri = [&](SM::Face_index face) {
     auto h = sm.halfedge(face);
-    return K::Triangle_3(sm.point(sm.source(h)), sm.point(sm.target(h)), sm.point(sm.target(sm.next(h))));
+    return EK::Triangle_3(to_exact(sm.point(sm.source(h))), to_exact(sm.point(sm.target(h))),
+                          to_exact(sm.point(sm.target(sm.next(h)))));
   };
-  const K::Triangle_3 a = tri(f), b = tri(g);
-  const Vec3 fallback = (to_vec(a[0]) + to_vec(a[1]) + to_vec(a[2])) / 3.0;
+  auto vec = [](const EK::Point_3& p) {
+    return Vec3{CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z())};
+  };
+  const EK::Triangle_3 a = tri(f), b = tri(g);
+  const Vec3 fallback = (vec(a[0]) + vec(a[1]) + vec(a[2])) / 3.0;
   const auto res = CGAL::intersection(a, b);
   if (!res) return fallback;
-  if (const P3* p = boost::get<P3>(&*res)) return to_vec(*p);
-  if (const K::Segment_3* s = boost::get<K::Segment_3>(&*res)) return (to_vec(s->source()) + to_vec(s->target())) / 2.0;
-  if (const K::Triangle_3* t = boost::get<K::Triangle_3>(&*res))
-    return (to_vec((*t)[0]) + to_vec((*t)[1]) + to_vec((*t)[2])) / 3.0;
-  if (const auto* v = boost::get<std::vector<P3>>(&*res)) {
+  if (const EK::Point_3* p = boost::get<EK::Point_3>(&*res)) return vec(*p);
+  if (const EK::Segment_3* s = boost::get<EK::Segment_3>(&*res)) return (vec(s->source()) + vec(s->target())) / 2.0;
+  if (const EK::Triangle_3* t = boost::get<EK::Triangle_3>(&*res)) return (vec((*t)[0]) + vec((*t)[1]) + vec((*t)[2])) / 3.0;
+  if (const auto* v = boost::get<std::vector<EK::Point_3>>(&*res)) {
     if (v->empty()) return fallback;
     Vec3 c;
-    for (const P3& p : *v) c += to_vec(p);
+    for (const EK::Point_3& p : *v) c += vec(p);
     return c / double(v->size());
   }
   return fallback;

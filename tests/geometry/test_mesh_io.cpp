@@ -357,3 +357,27 @@ TEST_CASE("a failed assertion inside assimp is an exception, not an abort", "[me
   Assimp::Importer imp;
   CHECK_THROWS_WITH(imp.GetImporter(static_cast<const char*>(nullptr)), Catch::Contains("internal check failed"));
 }
+
+TEST_CASE("the mesh fuzzer's finds load or are refused, never crash", "[mesh_io][fuzz]") {
+  // tests/fuzz/regressions: inputs on which tools/fuzz.sh once found a crash, an abort or a leak (each
+  // named for its defect); here under the normal build and the sanitizer build (tools/test-sanitize.sh)
+  const fs::path dir = fs::path(TILEDEM_SOURCE_DIR) / "tests" / "fuzz" / "regressions";
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string ext = e.path().extension().string();
+    if (ext != ".stl" && ext != ".obj" && ext != ".ply" && ext != ".off") continue;
+    ++files;
+    INFO(e.path().string());
+    for (bool shell : {false, true}) {
+      try {
+        TriMesh m = load_mesh(e.path().string());
+        MeshCheckOptions opt;
+        opt.shell = shell;
+        check_and_repair(m, opt);
+      } catch (const MeshError& err) {
+        CHECK_THAT(err.what(), Catch::Contains(e.path().filename().string()));  // the refusal names the file
+      }
+    }
+  }
+  CHECK(files >= 3);
+}
