@@ -26,7 +26,18 @@ if(TILEDEM_NATIVE)
   add_compile_options(-march=native)
 endif()
 if(TILEDEM_SANITIZE)
+  # The test suite runs under both in CI (tools/test-sanitize.sh); any UB report fails the test.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(TILEDEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TILEDEM_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage for libFuzzer in every target; the fuzz executables add libFuzzer's main (tests/fuzz).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -38,4 +49,7 @@ add_subdirectory(src)
 if(TILEDEM_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(TILEDEM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
