@@ -37,7 +37,7 @@ opts=(-seed=1 -max_total_time="$secs" -timeout=20 -rss_limit_mb=2048 -print_fina
 export ASAN_OPTIONS=detect_leaks=1:quarantine_size_mb=16
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 # Leaks inside assimp itself are not ours to fix (see the file)
-export LSAN_OPTIONS=suppressions=$PWD/tests/fuzz/lsan.supp
+export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp
 echo "fuzz_case for ${secs} s"
 $b/tests/fuzz/fuzz_case "${opts[@]}" -max_len=8192 -dict=$b/case.dict $b/corpus/case $b/seeds/case
 echo "fuzz_mesh for ${secs} s"

@@ -12,4 +12,6 @@ cd build-asan
 # Leaks are reported too (LeakSanitizer, on with ASan on Linux); UB stops the program with a stack.
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# Leaks inside Debian's assimp are not ours to fix (see the file)
+export LSAN_OPTIONS=suppressions=$PWD/../tests/lsan.supp
 ctest --output-on-failure -j"$(nproc)" --timeout 1800
