@@ -227,21 +227,27 @@ void plot_heat_map(const HeatMap& map, const std::string& png_path, const PlotOp
     lo -= pad, hi += pad;
   }
 
-  // Data: one line per cell with data, x y half-width half-height value
+  // Data. A grid of at least 2 x 2 cells is drawn `with image`: one pixel block per cell, edge to
+  // edge, so no seams (filled rectangles, anti-aliased at their borders, left faint lines between
+  // cells); a cell without a value is NaN, drawn as background. A single row or column (which
+  // gnuplot's image style cannot factor into a grid) is drawn as filled rectangles.
   TempFiles temps;
   const std::string data = temps.make(png_path, ".dat");
   const double dx = (map.x_max - map.x_min) / map.nx, dy = (map.y_max - map.y_min) / map.ny;
+  const bool image = map.nx >= 2 && map.ny >= 2;
   std::string text;
   for (int iy = 0; iy < map.ny; ++iy)
     for (int ix = 0; ix < map.nx; ++ix) {
       double v = map.values[static_cast<std::size_t>(iy) * map.nx + ix];
-      if (!std::isfinite(v)) continue;
-      text += fmt(map.x_min + (ix + 0.5) * dx) + " " + fmt(map.y_min + (iy + 0.5) * dy) + " " + fmt(0.5 * dx) + " " +
-              fmt(0.5 * dy) + " " + fmt(v) + "\n";
+      const std::string xy = fmt(map.x_min + (ix + 0.5) * dx) + " " + fmt(map.y_min + (iy + 0.5) * dy);
+      if (image)
+        text += xy + " " + (std::isfinite(v) ? fmt(v) : std::string("NaN")) + "\n";
+      else if (std::isfinite(v))
+        text += xy + " " + fmt(0.5 * dx) + " " + fmt(0.5 * dy) + " " + fmt(v) + "\n";
     }
   write_file_atomic(data, text);
 
-  // Cells as filled rectangles coloured by value (viridis-like palette), equal axis scales
+  // Coloured by value (viridis-like palette), equal axis scales
   const std::string temp_png = temps.make(png_path, ".png");
   std::ostringstream s;
   s << terminal_lines(options, temp_png);
@@ -252,9 +258,12 @@ void plot_heat_map(const HeatMap& map, const std::string& png_path, const PlotOp
     << "set size ratio -1\nunset key\n"
     << "set xrange [" << fmt(map.x_min) << ":" << fmt(map.x_max) << "]\n"
     << "set yrange [" << fmt(map.y_min) << ":" << fmt(map.y_max) << "]\n"
-    << "set cbrange [" << fmt(lo) << ":" << fmt(hi) << "]\n"
-    << "plot " << gnuplot_quote(data) << " using 1:2:3:4:5 with boxxyerror fill solid 1.0 noborder lc palette\n"
-    << "set output\n";
+    << "set cbrange [" << fmt(lo) << ":" << fmt(hi) << "]\n";
+  if (image)
+    s << "plot " << gnuplot_quote(data) << " using 1:2:3 with image\n";
+  else
+    s << "plot " << gnuplot_quote(data) << " using 1:2:3:4:5 with boxxyerror fill solid 1.0 noborder lc palette\n";
+  s << "set output\n";
   render(s.str(), temp_png, png_path, options, temps);
 }
 
