@@ -1015,7 +1015,6 @@ RunResult Runner::run() {
   auto finish_loop = [&]() {
     progress.update(m.st.stage_started ? m.eng->time() - m.st.stage_t0 : 0.0, m.eng->steps(), m.granules());
     progress.finish();
-    m.bar = nullptr;
     m.print_timers(m.session_wall());
   };
   try {
