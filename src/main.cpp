@@ -143,7 +143,11 @@ int cmd_bench(std::int64_t granules, std::int64_t steps, bool rolling, const std
     std::printf("(the LAMMPS reference is for the default 50544-granule bed without rolling resistance)\n");
   std::printf("median of %d repetitions of %lld steps (thread counts taken in turn); speed-up against %d thread%s\n", o.repeats,
               static_cast<long long>(o.steps), base_threads, base_threads == 1 ? "" : "s");
-  return 0;
+  // The engine is deterministic: every repetition, at any thread count, must end in the same state
+  std::printf("final state fingerprint %016llx: %s\n", static_cast<unsigned long long>(r.results.front().fingerprint),
+              r.deterministic ? "the same after every repetition and thread count"
+                              : "DIFFERS between repetitions or thread counts (a determinism bug)");
+  return r.deterministic ? 0 : 1;
 }
 
 }  // namespace

@@ -317,14 +317,7 @@ std::string default_sdf_cache_dir(const std::string& out_dir) {
   return (fs::absolute(fs::path(out_dir)).parent_path() / ".sdf-cache").string();
 }
 
-std::uint64_t fnv1a64(const std::string& bytes) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
+std::uint64_t fnv1a64(const std::string& bytes) { return binary::fnv1a64(bytes); }
 
 const char* status_name(RunStatus s) {
   switch (s) {

@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 
+#include "binary_io.h"
 #include "engine.h"
 #include "insertion.h"
 
@@ -213,6 +214,12 @@ BenchReport run_bench(const BenchOptions& opt) {
       eng.run(opt.steps);
       double el = omp_get_wtime() - t0;
       br.samples.push_back((double)rep.granules * opt.steps / el);
+      std::ostringstream o;
+      eng.save(o);
+      const std::uint64_t fp = binary::fnv1a64(o.str());
+      if (r == 0 && &br == &rep.results.front()) rep.results.front().fingerprint = fp;
+      br.fingerprint = fp;
+      if (fp != rep.results.front().fingerprint) rep.deterministic = false;
     }
   for (BenchResult& br : rep.results) {
     br.particle_steps_per_s = median(br.samples);

@@ -11,6 +11,17 @@
 
 namespace tiledem::binary {
 
+// 64-bit FNV-1a of some bytes: the case-text fingerprint kept in checkpoints, and the engine-state
+// fingerprint the benchmark prints.
+inline std::uint64_t fnv1a64(const std::string& bytes) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
 template <class T>
 void put(std::ostream& o, const T& v) {
   o.write(reinterpret_cast<const char*>(&v), sizeof(T));
