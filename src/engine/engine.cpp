@@ -1,6 +1,7 @@
 #include "engine.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -306,14 +307,34 @@ void Engine::pair_forces_t() {
   // One granule material (the usual case): its pair coefficients are loaded once
   const bool one_material = single_granule_material_ >= 0;
   const PairCoeffs c0 = one_material ? model_.coeffs(single_granule_material_, single_granule_material_) : PairCoeffs{};
+  // Two accumulators per granule (see neighbor.h): the rows of slab s add to their own slab's
+  // granules in F, T and to slab s+1's granules in FB, TB. No two slabs write the same accumulator,
+  // so all slabs run at once, with no barrier between them, each thread on a run of consecutive
+  // slabs (the partners in slab s+1 are still in cache when that slab's own rows come). Every
+  // accumulator receives its terms in list order, and FB, TB are added to F, T last: the sums are the
+  // same for any number of threads.
+  f_prev_slab_.resize(p_.size());
+  t_prev_slab_.resize(p_.size());
+  Vec3* FB = f_prev_slab_.data(); Vec3* TB = t_prev_slab_.data();
+  // A slab's sums are complete once its own rows and the previous slab's are done. The thread that
+  // did both folds FB, TB into F, T at once (while they are in cache); the slabs whose previous one
+  // went to another thread are folded after the loop. Either way the sum is F + FB.
+  slab_folded_.assign(std::max(nslab, 0), 0);
+  char* folded = slab_folded_.data();
+  auto fold = [&](int s) {
+    for (std::int32_t g = slab[s]; g < slab[s + 1]; ++g) F[g] += FB[g], T[g] += TB[g];
+  };
   std::size_t touching = 0;
 #pragma omp parallel reduction(+ : touching) if (p_.size() >= kParallelMin)
-  for (int phase = 0; phase < 2; ++phase) {
-    // Even slabs, then odd slabs: concurrent slabs never share a granule (see neighbor.h)
-    const int nq = (nslab - phase + 1) / 2;
-#pragma omp for schedule(dynamic, 1)
-    for (int q = 0; q < nq; ++q) {
-      const int s = phase + 2 * q;
+  {
+    int done = -1;  // the last slab this thread processed (-1: none; slab 0 has no previous one)
+#pragma omp for schedule(static)
+    for (int s = 0; s < nslab; ++s) {
+      // Slab s is the only writer of slab s+1's FB, TB (and slab 0's are never written): clear
+      // them here, where they are about to be used, rather than in the drift pass
+      const std::int32_t next_end = s + 1 < nslab ? slab[s + 2] : slab[s + 1];
+      for (std::int32_t g = s == 0 ? slab[0] : slab[s + 1]; g < next_end; ++g) FB[g] = Vec3{}, TB[g] = Vec3{};
+      const std::int32_t own_end = slab[s + 1];
       for (std::int32_t i = slab[s]; i < slab[s + 1]; ++i) {
         const Vec3 xi = X[i], vi = V[i], wi = W[i];
         const double ri = R[i], imi = IM[i];
@@ -356,8 +377,12 @@ void Engine::pair_forces_t() {
           K::eval(one_material ? c0 : model_.coeffs(M[i], M[j]), in, hist + (std::size_t)k * H, out);
           fi += out.force;
           ti += out.torque_i;
-          F[j] -= out.force;
-          T[j] += out.torque_j;
+          assert(j < next_end);  // the partner is in this slab or the next (neighbor.h)
+          const bool own = j < own_end;
+          Vec3* Fj = own ? F : FB;
+          Vec3* Tj = own ? T : TB;
+          Fj[j] -= out.force;
+          Tj[j] += out.torque_j;
           ++zi;
           ++Z[j];
         }
@@ -366,7 +391,12 @@ void Engine::pair_forces_t() {
         Z[i] += zi;
         touching += zi;
       }
+      if (done == s - 1) fold(s), folded[s] = 1;
+      done = s;
     }
+#pragma omp for schedule(static)
+    for (int s = 0; s < nslab; ++s)
+      if (!folded[s]) fold(s);
   }
   touching_ = touching;
 }
@@ -476,6 +506,7 @@ double Engine::mean_coordination() const {
 
 std::size_t Engine::memory_bytes() const {
   std::size_t b = p_.memory_bytes() + nl_.memory_bytes() + x_build_.capacity() * sizeof(F3) +
+                  (f_prev_slab_.capacity() + t_prev_slab_.capacity()) * sizeof(Vec3) +
                   (wall_row_.capacity() + wall_cand_.capacity()) * sizeof(std::int32_t);
   for (const auto* v : {&wc_cur_, &wc_prev_})
     for (const auto& c : *v)

@@ -4,10 +4,11 @@
 //
 // Ownership and determinism. Granules are sorted by coarse cell, slab-major along the longest axis of
 // the bed; the coarse cell edge is at least the largest pair cut-off, so every listed pair (i < j)
-// has j in the same slab as i or in the next one. The force loop processes even slabs, then odd
-// slabs: two slabs processed at the same time never write the same granule, and every granule
-// receives its contributions in an order fixed by the list alone, so forces do not depend on the
-// number of threads.
+// has j in the same slab as i or in the next one. The force loop gives each granule two
+// accumulators: one for the rows of its own slab, one for the rows of the slab before. The rows of
+// slab s then write only slab s's first accumulators and slab s+1's second ones, so all slabs can
+// be processed at once; each accumulator receives its terms in an order fixed by the list alone,
+// and the two are added in a fixed order, so forces do not depend on the number of threads.
 #pragma once
 #include <cstdint>
 #include <vector>
