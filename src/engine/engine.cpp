@@ -308,33 +308,44 @@ void Engine::pair_forces_t() {
   const bool one_material = single_granule_material_ >= 0;
   const PairCoeffs c0 = one_material ? model_.coeffs(single_granule_material_, single_granule_material_) : PairCoeffs{};
   // Two accumulators per granule (see neighbor.h): the rows of slab s add to their own slab's
-  // granules in F, T and to slab s+1's granules in FB, TB. No two slabs write the same accumulator,
-  // so all slabs run at once, with no barrier between them, each thread on a run of consecutive
-  // slabs (the partners in slab s+1 are still in cache when that slab's own rows come). Every
-  // accumulator receives its terms in list order, and FB, TB are added to F, T last: the sums are the
-  // same for any number of threads.
-  f_prev_slab_.resize(p_.size());
-  t_prev_slab_.resize(p_.size());
-  Vec3* FB = f_prev_slab_.data(); Vec3* TB = t_prev_slab_.data();
-  // A slab's sums are complete once its own rows and the previous slab's are done. The thread that
-  // did both folds FB, TB into F, T at once (while they are in cache); the slabs whose previous one
-  // went to another thread are folded after the loop. Either way the sum is F + FB.
-  slab_folded_.assign(std::max(nslab, 0), 0);
-  char* folded = slab_folded_.data();
-  auto fold = [&](int s) {
-    for (std::int32_t g = slab[s]; g < slab[s + 1]; ++g) F[g] += FB[g], T[g] += TB[g];
-  };
+  // granules in F, T, Z and to slab s+1's granules in a buffer of the thread. No two slabs write the
+  // same accumulator, so all slabs run at once, with no barrier between them, each thread on a run
+  // of consecutive slabs. A thread keeps two slab-sized buffers: the terms its previous slab gave
+  // this one, and the terms this one gives the next. They stay in cache (a whole-bed array of them
+  // would be streamed through memory every step). A slab's sums are complete once its own rows and
+  // the previous slab's are done: the thread that did both adds the buffer at once; a thread's
+  // last buffer is added to the next thread's first slab after the loop. Every accumulator receives
+  // its terms in list order and the buffer comes last: the sums are the same for any number of
+  // threads.
+  std::int32_t widest = 0;
+  for (int q = 0; q < nslab; ++q) widest = std::max(widest, slab[q + 1] - slab[q]);
+  const bool parallel = p_.size() >= kParallelMin;
+  slab_bufs_.resize(parallel ? std::max(1, omp_get_max_threads()) : 1);
   std::size_t touching = 0;
-#pragma omp parallel reduction(+ : touching) if (p_.size() >= kParallelMin)
+#pragma omp parallel reduction(+ : touching) if (parallel)
   {
-    int done = -1;  // the last slab this thread processed (-1: none; slab 0 has no previous one)
+    SlabBuffers& bufs = slab_bufs_[omp_get_thread_num()];
+    for (auto* b : {&bufs.f[0], &bufs.f[1], &bufs.t[0], &bufs.t[1]}) b->resize(widest);
+    for (auto* b : {&bufs.z[0], &bufs.z[1]}) b->resize(widest);
+    int in = 0;     // bufs.*[in]: what slab `done` gave slab done + 1
+    int done = -1;  // the last slab this thread processed (-1: none)
+    auto add_buffer = [&](int q, int b) {  // slab q gets the terms in buffer b
+      const std::int32_t g0 = slab[q];
+      for (std::int32_t g = g0; g < slab[q + 1]; ++g) {
+        F[g] += bufs.f[b][g - g0];
+        T[g] += bufs.t[b][g - g0];
+        Z[g] += bufs.z[b][g - g0];
+      }
+    };
 #pragma omp for schedule(static)
     for (int s = 0; s < nslab; ++s) {
-      // Slab s is the only writer of slab s+1's FB, TB (and slab 0's are never written): clear
-      // them here, where they are about to be used, rather than in the drift pass
-      const std::int32_t next_end = s + 1 < nslab ? slab[s + 2] : slab[s + 1];
-      for (std::int32_t g = s == 0 ? slab[0] : slab[s + 1]; g < next_end; ++g) FB[g] = Vec3{}, TB[g] = Vec3{};
+      const int out = in ^ 1;
       const std::int32_t own_end = slab[s + 1];
+      const std::int32_t next_end = s + 1 < nslab ? slab[s + 2] : slab[s + 1];
+      Vec3* FB = bufs.f[out].data() - own_end;  // indexed by granule: FB[j], own_end <= j < next_end
+      Vec3* TB = bufs.t[out].data() - own_end;
+      std::int32_t* ZB = bufs.z[out].data() - own_end;
+      for (std::int32_t g = own_end; g < next_end; ++g) FB[g] = Vec3{}, TB[g] = Vec3{}, ZB[g] = 0;
       for (std::int32_t i = slab[s]; i < slab[s + 1]; ++i) {
         const Vec3 xi = X[i], vi = V[i], wi = W[i];
         const double ri = R[i], imi = IM[i];
@@ -381,22 +392,23 @@ void Engine::pair_forces_t() {
           const bool own = j < own_end;
           Vec3* Fj = own ? F : FB;
           Vec3* Tj = own ? T : TB;
+          std::int32_t* Zj = own ? Z : ZB;
           Fj[j] -= out.force;
           Tj[j] += out.torque_j;
           ++zi;
-          ++Z[j];
+          ++Zj[j];
         }
         F[i] += fi;
         T[i] += ti;
         Z[i] += zi;
         touching += zi;
       }
-      if (done == s - 1) fold(s), folded[s] = 1;
+      if (done == s - 1 && s > 0) add_buffer(s, in);  // else: slab 0, or the previous slab is another thread's
       done = s;
+      in = out;
     }
-#pragma omp for schedule(static)
-    for (int s = 0; s < nslab; ++s)
-      if (!folded[s]) fold(s);
+    // The terms this thread's last slab gave the next one, whose own rows are done (the barrier)
+    if (done >= 0 && done + 1 < nslab) add_buffer(done + 1, in);
   }
   touching_ = touching;
 }
@@ -506,8 +518,10 @@ double Engine::mean_coordination() const {
 
 std::size_t Engine::memory_bytes() const {
   std::size_t b = p_.memory_bytes() + nl_.memory_bytes() + x_build_.capacity() * sizeof(F3) +
-                  (f_prev_slab_.capacity() + t_prev_slab_.capacity()) * sizeof(Vec3) +
                   (wall_row_.capacity() + wall_cand_.capacity()) * sizeof(std::int32_t);
+  for (const SlabBuffers& sb : slab_bufs_)
+    for (int q = 0; q < 2; ++q)
+      b += (sb.f[q].capacity() + sb.t[q].capacity()) * sizeof(Vec3) + sb.z[q].capacity() * sizeof(std::int32_t);
   for (const auto* v : {&wc_cur_, &wc_prev_})
     for (const auto& c : *v)
       b += (c.granule.capacity() + c.wall.capacity()) * sizeof(std::int32_t) + c.hist.capacity() * sizeof(double) +

@@ -125,10 +125,13 @@ class Engine {
   std::vector<std::unique_ptr<Wall>> walls_;
   NeighbourList nl_;
   struct F3 { float x, y, z; };
-  // Force and torque on each granule from the rows of the slab before its own, kept apart from
-  // p_.f / p_.t (gravity and own slab) until both are complete: see pair_forces_t.
-  std::vector<Vec3> f_prev_slab_, t_prev_slab_;
-  std::vector<char> slab_folded_;  // per slab: previous-slab terms already added (this step)
+  // Per thread: force, torque and contact count that one slab's rows give the next slab's granules,
+  // two slabs' worth (the one being filled, the one waiting to be added): see pair_forces_t.
+  struct SlabBuffers {
+    std::vector<Vec3> f[2], t[2];
+    std::vector<std::int32_t> z[2];
+  };
+  std::vector<SlabBuffers> slab_bufs_;
   std::vector<F3> x_build_;                     // positions at the last list build
   std::vector<RigidState> wall_build_;          // wall poses at the last list build
   std::vector<std::int32_t> wall_row_, wall_cand_;  // CSR: candidate walls of each granule

@@ -140,6 +140,8 @@ TEST_CASE("results do not depend on the number of threads", "[invariant][threads
     REQUIRE(a.particles().id[i] == b.particles().id[i]);
     REQUIRE(a.particles().x[i] == b.particles().x[i]);
     REQUIRE(a.particles().w[i] == b.particles().w[i]);
+    REQUIRE(a.particles().f[i] == b.particles().f[i]);
+    REQUIRE(a.particles().coordination[i] == b.particles().coordination[i]);
   }
   CHECK(a.walls()[0]->force == b.walls()[0]->force);
 }
