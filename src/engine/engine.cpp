@@ -342,10 +342,10 @@ void Engine::pair_forces_t() {
       const int out = in ^ 1;
       const std::int32_t own_end = slab[s + 1];
       const std::int32_t next_end = s + 1 < nslab ? slab[s + 2] : slab[s + 1];
-      Vec3* FB = bufs.f[out].data() - own_end;  // indexed by granule: FB[j], own_end <= j < next_end
-      Vec3* TB = bufs.t[out].data() - own_end;
-      std::int32_t* ZB = bufs.z[out].data() - own_end;
-      for (std::int32_t g = own_end; g < next_end; ++g) FB[g] = Vec3{}, TB[g] = Vec3{}, ZB[g] = 0;
+      Vec3* FB = bufs.f[out].data();  // FB[j - own_end] for the partners own_end <= j < next_end
+      Vec3* TB = bufs.t[out].data();
+      std::int32_t* ZB = bufs.z[out].data();
+      for (std::int32_t g = 0; g < next_end - own_end; ++g) FB[g] = Vec3{}, TB[g] = Vec3{}, ZB[g] = 0;
       for (std::int32_t i = slab[s]; i < slab[s + 1]; ++i) {
         const Vec3 xi = X[i], vi = V[i], wi = W[i];
         const double ri = R[i], imi = IM[i];
@@ -390,13 +390,13 @@ void Engine::pair_forces_t() {
           ti += out.torque_i;
           assert(j < next_end);  // the partner is in this slab or the next (neighbor.h)
           const bool own = j < own_end;
-          Vec3* Fj = own ? F : FB;
-          Vec3* Tj = own ? T : TB;
-          std::int32_t* Zj = own ? Z : ZB;
-          Fj[j] -= out.force;
-          Tj[j] += out.torque_j;
+          Vec3& fj = own ? F[j] : FB[j - own_end];
+          Vec3& tj = own ? T[j] : TB[j - own_end];
+          std::int32_t& zj = own ? Z[j] : ZB[j - own_end];
+          fj -= out.force;
+          tj += out.torque_j;
           ++zi;
-          ++Zj[j];
+          ++zj;
         }
         F[i] += fi;
         T[i] += ti;
