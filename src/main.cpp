@@ -144,7 +144,7 @@ int cmd_bench(std::int64_t granules, std::int64_t steps, bool rolling, const std
   std::printf("median of %d repetitions of %lld steps (thread counts taken in turn); speed-up against %d thread%s\n", o.repeats,
               static_cast<long long>(o.steps), base_threads, base_threads == 1 ? "" : "s");
   // The engine is deterministic: every repetition, at any thread count, must end in the same state
-  std::printf("final state fingerprint %016llx: %s\n", static_cast<unsigned long long>(r.results.front().fingerprint),
+  std::printf("final state fingerprint %016llx: %s\n", static_cast<unsigned long long>(r.fingerprint),
               r.deterministic ? "the same after every repetition and thread count"
                               : "DIFFERS between repetitions or thread counts (a determinism bug)");
   return r.deterministic ? 0 : 1;

@@ -317,8 +317,6 @@ std::string default_sdf_cache_dir(const std::string& out_dir) {
   return (fs::absolute(fs::path(out_dir)).parent_path() / ".sdf-cache").string();
 }
 
-std::uint64_t fnv1a64(const std::string& bytes) { return binary::fnv1a64(bytes); }
-
 const char* status_name(RunStatus s) {
   switch (s) {
     case RunStatus::completed: return "completed";
@@ -1097,7 +1095,7 @@ int run_case_command(const std::string& case_path, RunOptions opt) {
     std::ifstream f(case_path, std::ios::binary);
     std::stringstream text;
     if (f) text << f.rdbuf();
-    opt.case_fingerprint = fnv1a64(text.str());
+    opt.case_fingerprint = binary::fnv1a64(text.str());
     cfg = load_case(case_path);
   } catch (const CaseError& e) {
     for (const CaseProblem& p : e.problems()) std::cerr << p.text() << "\n";

@@ -37,8 +37,6 @@ const char* tiledem_version();
 // $HOME/.cache/tiledem/sdf, else `<out_dir>/../.sdf-cache`.
 std::string default_sdf_cache_dir(const std::string& out_dir);
 
-// 64-bit FNV-1a of some bytes (the case text fingerprint kept in checkpoints).
-std::uint64_t fnv1a64(const std::string& bytes);
 
 struct RunOptions {
   std::string out_dir;               // output folder; "" : the case's output.dir (relative to the cwd)
@@ -48,7 +46,7 @@ struct RunOptions {
   int progress_terminal = -1;        // progress: 1 redrawn bar, 0 log lines, -1 bar on a terminal
   std::ostream* log = nullptr;       // messages; null: std::cout
   std::ostream* progress = nullptr;  // progress bar / lines; null: std::cerr
-  std::uint64_t case_fingerprint = 0;  // fnv1a64 of the case text; a restart refuses a changed case
+  std::uint64_t case_fingerprint = 0;  // binary::fnv1a64 of the case text; a restart refuses a changed case
   // Testing and signals: stop right after the N-th checkpoint this session writes (> 0), as a kill
   // would, without end-of-run outputs.
   int stop_after_checkpoints = 0;

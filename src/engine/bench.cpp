@@ -217,9 +217,8 @@ BenchReport run_bench(const BenchOptions& opt) {
       std::ostringstream o;
       eng.save(o);
       const std::uint64_t fp = binary::fnv1a64(o.str());
-      if (r == 0 && &br == &rep.results.front()) rep.results.front().fingerprint = fp;
-      br.fingerprint = fp;
-      if (fp != rep.results.front().fingerprint) rep.deterministic = false;
+      if (br.samples.size() == 1 && &br == &rep.results.front()) rep.fingerprint = fp;
+      if (fp != rep.fingerprint) rep.deterministic = false;
     }
   for (BenchResult& br : rep.results) {
     br.particle_steps_per_s = median(br.samples);

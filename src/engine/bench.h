@@ -21,7 +21,6 @@ struct BenchResult {
   int threads = 0;
   double particle_steps_per_s = 0;     // median
   std::vector<double> samples;         // every repetition
-  std::uint64_t fingerprint = 0;       // FNV-1a of the engine state after the timed steps
 };
 
 struct BenchReport {
@@ -31,8 +30,10 @@ struct BenchReport {
   double bytes_per_granule = 0;        // engine arrays (capacity) per granule
   double settle_seconds = 0;           // time to build or load the bed, s
   std::vector<BenchResult> results;
-  // Every repetition ends in the same state, whatever its thread count (the engine's determinism,
-  // checked on the benchmark bed itself).
+  // FNV-1a of the engine state after the first repetition's timed steps. Every repetition must end
+  // in the same state, whatever its thread count (the engine's determinism, checked on the
+  // benchmark bed itself).
+  std::uint64_t fingerprint = 0;
   bool deterministic = true;
 };
 
