@@ -111,6 +111,8 @@ stages:
   - name: relax                    # at the pairs' stiffness from here on
     kind: settle
     ke_per_granule_J: 6.6e-14
+    min_duration_s: 0.02           # the overlaps of the soft pour release their energy first (at the struck
+                                   # bed's rest the criterion would hold before the new stiffness acts)
     max_duration_s: 1.0
   - name: press
     kind: compress

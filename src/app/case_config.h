@@ -123,6 +123,7 @@ struct StageConfig {
   std::string kind = "settle";   // a stage kind of the registry (stage_kinds())
   double duration_s = 0;         // run for this long, s (0: until the stop criterion)
   double max_duration_s = 0;     // upper bound with a stop criterion, s
+  double min_duration_s = 0;     // the stop criterion is not judged before this, s (0: from the first check)
   double ke_per_granule_j = 0;   // stop when the mean kinetic energy per granule drops below this, J
   std::vector<std::string> walls;  // walls that follow their motion during this stage
   // Every contact pair's normal stiffness during this stage, N/m (linear law; the time step follows

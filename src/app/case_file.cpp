@@ -18,6 +18,7 @@
 #include "case_reader.h"
 #include "input_file.h"
 #include "csv_fields.h"
+#include "format.h"
 #include "observer.h"
 #include "stage.h"
 #include "overrides.h"
@@ -608,6 +609,7 @@ void read_stages(Context& ctx, const MapReader& root, CaseConfig& cfg) {
     s.kind = m.str("kind");
     s.duration_s = m.has("duration_s") ? m.number("duration_s") : 0.0;
     s.max_duration_s = m.has("max_duration_s") ? m.number("max_duration_s") : 0.0;
+    s.min_duration_s = m.number("min_duration_s");
     s.ke_per_granule_j = m.number("ke_per_granule_J");
     s.kn_n_m = m.opt_number("kn_N_m");
     s.servo_target_pa = m.opt_number("servo_target_Pa");
@@ -620,6 +622,13 @@ void read_stages(Context& ctx, const MapReader& root, CaseConfig& cfg) {
       ctx.add(m.at(), m.path(), "stage `" + s.name + "` needs `duration_s` or `max_duration_s` (> 0)");
     if (s.ke_per_granule_j > 0 && m.has("duration_s"))
       ctx.add(m.at("ke_per_granule_J"), m.path("ke_per_granule_J"), "a stop criterion needs `max_duration_s` as its bound, not `duration_s`");
+    if (s.min_duration_s > 0 && !(s.max_duration_s > 0))
+      ctx.add(m.at("min_duration_s"), m.path("min_duration_s"),
+              "`min_duration_s` delays a stop criterion: it needs `max_duration_s` (a stage of set length uses `duration_s`)");
+    else if (s.min_duration_s > s.max_duration_s)
+      ctx.add(m.at("min_duration_s"), m.path("min_duration_s"),
+              "`min_duration_s` " + fmt("%.6g", s.min_duration_s) + " s is longer than `max_duration_s` " +
+                  fmt("%.6g", s.max_duration_s) + " s");
 
     // The walls that move in it
     auto walls = m.strings("walls");

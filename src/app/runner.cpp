@@ -714,9 +714,10 @@ bool Runner::Impl::stage_done(std::string& reason) {
     }
     return false;
   }
-  // The kinetic-energy criterion, every kKineticEnergyEvery steps
+  // The kinetic-energy criterion, every kKineticEnergyEvery steps; never before the stage has run a
+  // step (the state has not yet felt the stage's conditions, e.g. a new stiffness) nor before min_duration_s
   auto ke_low = [&]() {
-    if (!(sc.ke_per_granule_j > 0) || ks % kKineticEnergyEvery != 0) return false;
+    if (!(sc.ke_per_granule_j > 0) || ks == 0 || ks % kKineticEnergyEvery != 0) return false;
     if (granules() == 0) {
       reason = "no granules";
       return true;
@@ -728,7 +729,8 @@ bool Runner::Impl::stage_done(std::string& reason) {
     }
     return false;
   };
-  if (stages[static_cast<std::size_t>(stage())]->criterion_met(*ctx, ke_low, reason)) return true;
+  if (ts + half >= sc.min_duration_s && stages[static_cast<std::size_t>(stage())]->criterion_met(*ctx, ke_low, reason))
+    return true;
   if (ts + half >= sc.max_duration_s) {
     reason = "max_duration_s " + fmt("%.6g", sc.max_duration_s) + " s reached";
     if (sc.ke_per_granule_j > 0 && granules() > 0)

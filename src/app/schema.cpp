@@ -735,6 +735,8 @@ SchemaNode build_case_schema() {
        enum_key("kind", stage_kind_names, "what the stage does").req(),
        number_key("duration_s", "run for this long").at_least(0),
        number_key("max_duration_s", "upper bound when the stage ends on a stop criterion").at_least(0),
+       number_key("min_duration_s", "the stop criterion is not judged before this (at most `max_duration_s`), e.g. "
+                                    "after a stiffness switch, while the overlaps release their energy").def("0").at_least(0),
        number_key("ke_per_granule_J", "stop when the mean kinetic energy per real granule drops below this (x coarse_grain^3 per simulated granule)").def("0").at_least(0),
        list_key("walls", "names of the walls that follow their motion during this stage (the others stay where they are)",
                 string_key("", "")),

@@ -5,7 +5,8 @@
 // lists the kinds; the schema and the case loader take them from there. docs/extending.md: how to add one.
 //
 // What every stage has in common is the runner's (case keys of every kind): `name`, `duration_s` or
-// `max_duration_s`, `ke_per_granule_J` (a kinetic-energy stop criterion) and `walls` (the walls that
+// `max_duration_s`, `ke_per_granule_J` (a kinetic-energy stop criterion, judged from the stage's first
+// check after a step and not before `min_duration_s`) and `walls` (the walls that
 // follow their motion during the stage; the motion clock of a wall runs only while a stage names it).
 #pragma once
 #include <functional>
