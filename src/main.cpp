@@ -17,6 +17,7 @@
 #include "compare.h"
 #include "bench.h"
 #include "calibrate.h"
+#include "loop.h"
 #include "distance_field.h"
 #include "fit.h"
 #include "input_file.h"
@@ -277,6 +278,34 @@ command again to continue (completed runs are kept). A run that fails or times o
 out of the fit. Outputs: DIR/calibration.json, DIR/report.md, DIR/runs.csv, PNGs. Exit status: 0 fitted,
 2 bad input or bad data (nothing run), 3 too few completed runs to fit, 130 interrupted. docs/datasets.md.)");
 
+  // loop
+  CLI::App* loop_cmd = app.add_subcommand(
+      "loop", "calibrate, find the residual's structure, trace it to a missing effect, add it, report (docs/loop.md)");
+  LoopOptions lp;
+  loop_cmd->add_option("datasets", lp.datasets, "dataset folders to fit (docs/datasets.md)")->required();
+  loop_cmd->add_option("--held-out", lp.held_out, "dataset folders not fitted, judged before and after (repeatable)")
+      ->allow_extra_args(false);
+  loop_cmd->add_option("--params", lp.params, "key.path=[lo,hi] or log[lo,hi]: a declared parameter (repeatable)")
+      ->required()
+      ->allow_extra_args(false);
+  loop_cmd->add_option("--candidates", lp.candidates, "the candidate effects, a YAML file (docs/loop.md)")->required();
+  loop_cmd->add_option("--out", lp.out_dir, "the loop's folder: before/, trace/, after/, loop.json, report.md")->required();
+  loop_cmd->add_option("--budget", lp.budget, "design points of the first calibration (default 10 per parameter)")
+      ->check(positive_number());
+  loop_cmd->add_option("--budget-after", lp.budget_after, "design points of the calibration with the added effect")
+      ->check(positive_number());
+  loop_cmd->add_option("--jobs", lp.jobs, "runs at once (default 1)")->check(positive_number());
+  loop_cmd->add_option("--threads", lp.threads, "OpenMP threads of each run (default 1)")->check(positive_number());
+  loop_cmd->add_option("--run-timeout", lp.run_timeout_s, "wall-clock limit of one run, s (default: none)")
+      ->check(positive_number());
+  bool loop_no_plots = false;
+  loop_cmd->add_flag("--no-plots", loop_no_plots, "no PNGs in --out");
+  loop_cmd->footer(R"(Example (tests/scripts/cli_loop.sh):
+  tiledem loop ds --held-out ds_40kPa --params 'pairs.*.kn_N_m=log[1000,8000]' \
+      --candidates assets/candidates/compression.yaml --budget 5 --budget-after 8 --jobs 2 --out out/loop
+
+Exit status: 0 done (report.md says what it concluded), 2 bad input (nothing run), 3 a run it needs failed.)");
+
   // fit
   CLI::App* fit_cmd = app.add_subcommand(
       "fit", "fit a metric of a finished sweep against one of its keys; solve for target values (x* +- sd)");
@@ -434,6 +463,10 @@ stiffness_sweep.csv, E_k.png, Z_k.png, stiffness_sweep.json in --out (docs/compr
     if (*calibrate) {
       cal.plots = !cal_no_plots;
       return run_calibrate_command(cal, std::cout);
+    }
+    if (*loop_cmd) {
+      lp.plots = !loop_no_plots;
+      return run_loop_command(lp, std::cout);
     }
     if (*fit_cmd) {
       fit.plots = !fit_no_plots;

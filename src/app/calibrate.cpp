@@ -38,6 +38,8 @@ std::string trim(const std::string& s) {
   return s.substr(b, s.find_last_not_of(" \t") - b + 1);
 }
 
+}  // namespace
+
 // A value for a --set argument: the shortest text that reads back to the same double
 std::string value_text(double v) {
   for (int p = 6; p <= 17; ++p) {
@@ -53,8 +55,6 @@ std::string safe_name(const std::string& s) {
   for (char c : s) r += std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-' ? c : '_';
   return r.empty() ? "_" : r;
 }
-
-}  // namespace
 
 // ---- Parameters ------------------------------------------------------------------------------------
 
@@ -669,6 +669,7 @@ int run_calibrate_command(const CalibrateOptions& opt, std::ostream& log) {
   for (const std::string& p : opt.datasets) {
     try {
       ds.push_back(load_dataset(p));
+      ds.back().overrides.insert(ds.back().overrides.end(), opt.extra_set.begin(), opt.extra_set.end());
     } catch (const CaseError& e) {
       note_all(e);
     }
@@ -679,11 +680,14 @@ int run_calibrate_command(const CalibrateOptions& opt, std::ostream& log) {
         note(ds[a].file + ": dataset name `" + ds[a].name + "` is also that of " + ds[b].file + ": give one a `name`");
   for (const std::string& s : opt.seeds)
     if (s.empty()) note("--seeds: an empty seed");
-  // Every parameter on every dataset's case, at both ends of its range
+  // Every parameter on every dataset's case, at both ends of its range (the others at their lower
+  // bounds: a parameter may need another, as k2_over_k1 needs the hysteretic law's every pair)
   for (const Dataset& x : ds)
     for (const CalibrationParameter& p : params)
       for (double v : {p.lo, p.hi}) {
         std::vector<std::string> sets = x.overrides;
+        for (const CalibrationParameter& o : params)
+          if (o.key != p.key) sets.push_back(o.key + "=" + value_text(o.lo));
         sets.push_back(p.key + "=" + value_text(v));
         if (!opt.seeds.empty()) sets.push_back("seed=" + opt.seeds.front());
         try {

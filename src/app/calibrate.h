@@ -44,6 +44,11 @@ struct CalibrationParameter {
   double slope(double u) const;
 };
 
+// A value for a --set argument: the shortest text that reads back to the same double.
+std::string value_text(double v);
+// Letters, digits and `._-` kept, the rest `_` (folder and column names).
+std::string safe_name(const std::string& s);
+
 // Split a `--params` argument. Throws CaseError naming it (no `=`, no key, not `[lo,hi]`, lo >= hi,
 // a bound that is not a finite number, log with lo <= 0).
 CalibrationParameter parse_calibration_parameter(const std::string& arg);
@@ -60,6 +65,8 @@ struct CalibrateOptions {
   std::uint64_t design_seed = 1;       // the Latin hypercubes' seed
   bool plots = true;                   // the PNGs of DIR (gnuplot)
   std::string exe = "/proc/self/exe";  // the tiledem binary of the runs
+  std::vector<std::string> extra_set;  // `key=value` overrides added to every dataset's (tiledem loop:
+                                       // the effect it adds)
 };
 
 // The command. Never throws; returns the exit status: 0 fitted, 2 bad input or bad data (nothing run,

@@ -44,7 +44,10 @@ SchemaNode build_dataset_schema() {
        string_key("unit", "the SI unit of the value, as the metric's or y column's suffix writes it (`Pa`, `deg`, "
                           "`N_m`; `1` for a number without unit)")
            .req(),
-       string_key("source", "where this number comes from, when it is not the dataset's `source`")});
+       string_key("source", "where this number comes from, when it is not the dataset's `source`"),
+       enum_key("branch", {"loading", "unloading"},
+                "which branch of a load cycle the observable measures (a loading or an unloading modulus): "
+                "`tiledem loop` compares the residuals of the two (hysteresis)")});
   obs.one_of({"metric", "curve"});
   SchemaNode root = map_key(
       "", "",
@@ -314,6 +317,7 @@ Dataset load_dataset_from_string(const std::string& yaml, const std::string& fil
     o.line = m.at().line;
     o.unit = m.str("unit");
     if (m.has("source")) o.source = m.str("source");
+    if (m.has("branch")) o.branch = m.str("branch");
     if (m.has("metric")) {
       o.metric = m.str("metric");
       o.name = m.has("name") ? m.str("name") : o.metric;

@@ -39,6 +39,7 @@ struct Observable {
   int line = 0;              // where it starts in dataset.yaml
   std::string source;        // where the number comes from, if it differs from the dataset's
   std::string unit;          // SI unit as written (`Pa`, `deg`, `1` for none)
+  std::string branch;        // `loading`, `unloading` or "" (the branch of a load cycle it measures)
   // A metric
   std::string metric;        // summary.json `metrics` key ("" for a curve)
   double value = 0;          // measured, SI (unit)

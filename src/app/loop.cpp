@@ -1,0 +1,859 @@
+#include "loop.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <boost/math/special_functions/gamma.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <sstream>
+#include <yaml-cpp/yaml.h>
+
+#include "atomic_file.h"
+#include "binary_io.h"
+#include "calibrate.h"
+#include "case_file.h"
+#include "csv_writer.h"
+#include "dataset.h"
+#include "format.h"
+#include "plot.h"
+#include "schema.h"
+#include "sweep.h"
+
+namespace tiledem {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using nlohmann::ordered_json;
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+ordered_json num(double v) { return std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr); }
+double dot(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
+  return s;
+}
+}  // namespace
+
+// ---- Residual structure -------------------------------------------------------------------------------
+
+ResidualStructure residual_structure(const std::vector<double>& r, const std::vector<double>& x,
+                                     const std::vector<int>& branch, const std::vector<int>& group, int fitted) {
+  ResidualStructure s;
+  const int n = static_cast<int>(r.size());
+  s.n = n;
+  s.dof = std::max(1, n - fitted);
+  s.chi2 = dot(r, r);
+  s.p_chi2 = boost::math::gamma_q(0.5 * s.dof, 0.5 * s.chi2);
+  // x normalised to [-1, 1] within each group
+  std::map<int, std::pair<double, double>> range;
+  for (int i = 0; i < n; ++i) {
+    auto it = range.find(group[i]);
+    if (it == range.end()) range[group[i]] = {x[i], x[i]};
+    else it->second = {std::min(it->second.first, x[i]), std::max(it->second.second, x[i])};
+  }
+  std::vector<double> xn(n, 0.0);
+  bool have_x = false, have_up = false, have_down = false;
+  for (int i = 0; i < n; ++i) {
+    const auto [lo, hi] = range[group[i]];
+    if (hi > lo) xn[i] = 2 * (x[i] - lo) / (hi - lo) - 1, have_x = true;
+    have_up |= branch[i] > 0;
+    have_down |= branch[i] < 0;
+  }
+  const bool have_h = have_up && have_down;
+  const int m = 1 + have_x + have_h;
+  Eigen::MatrixXd A(n, m);
+  Eigen::VectorXd b(n);
+  for (int i = 0; i < n; ++i) {
+    int k = 0;
+    A(i, k++) = 1;
+    if (have_x) A(i, k++) = xn[i];
+    if (have_h) A(i, k++) = branch[i];
+    b(i) = r[i];
+  }
+  s.trend = s.trend_se = s.hysteresis = s.hysteresis_se = kNaN;
+  std::vector<std::string> why;
+  if (n >= m) {
+    const Eigen::MatrixXd AtA = A.transpose() * A;
+    Eigen::FullPivLU<Eigen::MatrixXd> lu(AtA);
+    if (lu.isInvertible()) {
+      const Eigen::MatrixXd inv = lu.inverse();
+      const Eigen::VectorXd c = inv * (A.transpose() * b);
+      // Unit-variance residuals: the coefficients' covariance is (A^T A)^-1
+      int k = 0;
+      s.intercept = c(k), s.intercept_se = std::sqrt(inv(k, k));
+      ++k;
+      if (have_x) s.trend = c(k), s.trend_se = std::sqrt(inv(k, k)), ++k;
+      if (have_h) s.hysteresis = c(k), s.hysteresis_se = std::sqrt(inv(k, k));
+      auto term = [&](const char* name, double v, double se) {
+        if (std::isfinite(v) && std::abs(v) > 3 * se) why.push_back(fmtv("%s %+.3g (%.1f se)", name, v, v / se));
+      };
+      term("intercept", s.intercept, s.intercept_se);
+      term("trend", s.trend, s.trend_se);
+      term("hysteresis", s.hysteresis, s.hysteresis_se);
+    }
+  }
+  // Wald-Wolfowitz runs test on the signs, in the order given
+  int np = 0, nm = 0;
+  for (int i = 0; i < n; ++i) (r[i] >= 0 ? np : nm)++;
+  s.runs = n > 0 ? 1 : 0;
+  for (int i = 1; i < n; ++i) s.runs += (r[i] >= 0) != (r[i - 1] >= 0);
+  s.runs_expected = s.runs_z = kNaN;
+  if (np > 0 && nm > 0 && n > 2) {
+    const double N = n;
+    s.runs_expected = 2.0 * np * nm / N + 1;
+    const double var = 2.0 * np * nm * (2.0 * np * nm - N) / (N * N * (N - 1));
+    s.runs_z = var > 0 ? (s.runs - s.runs_expected) / std::sqrt(var) : kNaN;
+    if (std::isfinite(s.runs_z) && s.runs_z < -2.58) why.push_back(fmtv("%d sign runs, %.1f expected (z %.2f)", s.runs, s.runs_expected, s.runs_z));
+  }
+  if (s.p_chi2 < 0.01) why.insert(why.begin(), fmtv("chi^2 %.3g for %d dof (p = %.2g)", s.chi2, s.dof, s.p_chi2));
+  s.structured = !why.empty();
+  for (const std::string& w : why) s.reasons += (s.reasons.empty() ? "" : "; ") + w;
+  return s;
+}
+
+SignatureMatch match_signature(const std::vector<std::vector<double>>& sensitivities, const std::vector<double>& s,
+                               const std::vector<double>& r) {
+  const int n = static_cast<int>(r.size());
+  Eigen::VectorXd sv(n), rv(n);
+  for (int i = 0; i < n; ++i) sv(i) = s[i], rv(i) = r[i];
+  if (!sensitivities.empty()) {
+    Eigen::MatrixXd S(n, sensitivities.size());
+    for (std::size_t k = 0; k < sensitivities.size(); ++k)
+      for (int i = 0; i < n; ++i) S(i, k) = sensitivities[k][i];
+    // Projection off the columns of S (what the declared parameters can do)
+    const auto qr = S.colPivHouseholderQr();
+    sv -= S * qr.solve(sv);
+    rv -= S * qr.solve(rv);
+  }
+  SignatureMatch m;
+  m.norm = sv.norm();
+  const double rn = rv.norm();
+  if (m.norm <= 0 || rn <= 0) return m;
+  m.cosine = -sv.dot(rv) / (m.norm * rn);
+  m.strength = -sv.dot(rv) / (m.norm * m.norm);
+  m.explained = m.strength > 0 ? m.cosine * m.cosine : 0;
+  return m;
+}
+
+namespace {
+
+// ---- Candidates ---------------------------------------------------------------------------------------
+
+struct Candidate {
+  std::string name, source;
+  std::vector<std::string> set, nominal, params;
+  int line = 0;
+};
+
+std::vector<Candidate> load_candidates(const std::string& path, std::vector<std::string>& problems) {
+  std::vector<Candidate> out;
+  std::ifstream in(path);
+  if (!in) {
+    problems.push_back(path + ": cannot read the candidates file");
+    return out;
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  YAML::Node root;
+  try {
+    root = parse_yaml_document(ss.str(), path);
+  } catch (const CaseError& e) {
+    for (const CaseProblem& p : e.problems()) problems.push_back(p.text());
+    return out;
+  }
+  auto at = [&](const YAML::Node& n) { return path + ":" + std::to_string(n.Mark().line + 1) + ": "; };
+  if (!root.IsMap() || !root["candidates"] || !root["candidates"].IsSequence() || root["candidates"].size() == 0) {
+    problems.push_back(path + ": expected `candidates:`, a list of {name, source, set, nominal, params}");
+    return out;
+  }
+  for (std::size_t i = 0; i < root["candidates"].size(); ++i) {
+    const YAML::Node c = root["candidates"][i];
+    const std::string where = "candidates." + std::to_string(i);
+    if (!c.IsMap()) {
+      problems.push_back(at(c) + where + ": expected a map {name, source, set, nominal, params}");
+      continue;
+    }
+    Candidate k;
+    k.line = c.Mark().line + 1;
+    for (const auto& kv : c) {
+      const std::string key = kv.first.as<std::string>();
+      if (key != "name" && key != "source" && key != "set" && key != "nominal" && key != "params")
+        problems.push_back(at(kv.first) + where + "." + key + ": unknown key (name, source, set, nominal, params)");
+    }
+    for (const char* key : {"name", "source"}) {
+      if (!c[key] || !c[key].IsScalar() || c[key].Scalar().empty())
+        problems.push_back(at(c) + where + "." + key + ": required, a text");
+    }
+    if (c["name"] && c["name"].IsScalar()) k.name = c["name"].Scalar();
+    if (c["source"] && c["source"].IsScalar()) k.source = c["source"].Scalar();
+    for (auto [key, dst] : {std::pair<const char*, std::vector<std::string>*>{"set", &k.set}, {"nominal", &k.nominal},
+                            {"params", &k.params}}) {
+      const YAML::Node l = c[key];
+      if (!l || !l.IsSequence() || (l.size() == 0 && std::string(key) != "set")) {
+        problems.push_back(at(c) + where + "." + key + ": required, a list of `key.path=value`" +
+                           (std::string(key) == "params" ? " ranges (`pairs.*.k2_over_k1=[1.05,6]`)" : ""));
+        continue;
+      }
+      for (const YAML::Node& e : l) {
+        if (!e.IsScalar() || e.Scalar().find('=') == std::string::npos)
+          problems.push_back(at(e) + where + "." + key + ": expected `key.path=value`");
+        else
+          dst->push_back(e.Scalar());
+      }
+    }
+    for (const std::string& p : k.params) {
+      try {
+        parse_calibration_parameter(p);
+      } catch (const CaseError& e) {
+        for (const CaseProblem& q : e.problems()) problems.push_back(path + ":" + std::to_string(k.line) + ": " + where + ".params: " + q.text());
+      }
+    }
+    for (const Candidate& o : out)
+      if (o.name == k.name) problems.push_back(at(c) + where + ".name: `" + k.name + "` is given twice");
+    out.push_back(k);
+  }
+  return out;
+}
+
+// ---- Runs of the trace ---------------------------------------------------------------------------------
+
+struct TraceRun {
+  std::size_t dataset = 0;       // into the loop's dataset list (fitted, then held out)
+  std::string label;             // before, <candidate>, after-<candidate>
+  SweepRun run;
+  std::vector<double> values;    // the dataset's channels
+};
+
+TraceRun make_trace_run(const Dataset& d, std::size_t i, const std::string& label, std::vector<std::string> settings) {
+  TraceRun t;
+  t.dataset = i;
+  t.label = label;
+  t.run.case_path = d.case_path;
+  t.run.settings = d.overrides;
+  t.run.settings.insert(t.run.settings.end(), settings.begin(), settings.end());
+  std::string all = d.case_path + "\n";
+  for (const std::string& s : t.run.settings) all += s + "\n";
+  t.run.folder = "runs/" + safe_name(d.name) + "/" + safe_name(label) + "~" +
+                 fmtv("%08llx", static_cast<unsigned long long>(binary::fnv1a64(all) & 0xffffffffull));
+  return t;
+}
+
+int execute(const LoopOptions& opt, const std::string& dir, const std::vector<Dataset>& ds, std::vector<TraceRun>& runs,
+            std::ostream& log) {
+  SweepOptions sw;
+  sw.out_dir = dir;
+  sw.jobs = opt.jobs;
+  sw.threads = opt.threads;
+  sw.exe = opt.exe;
+  sw.timeout_s = opt.run_timeout_s;
+  std::vector<SweepRun> jobs;
+  for (const TraceRun& r : runs) jobs.push_back(r.run);
+  const int rc = run_sweep_jobs(sw, jobs, log);
+  for (std::size_t j = 0; j < runs.size(); ++j) {
+    runs[j].run = jobs[j];
+    runs[j].values.clear();
+    if (jobs[j].status != "completed") continue;
+    std::vector<std::string> why;
+    runs[j].values = simulated_values(ds[runs[j].dataset], (fs::path(dir) / jobs[j].folder).string(), jobs[j].metrics, why);
+  }
+  return rc;
+}
+
+// The fit of one calibration: its parameters, the simulation scatter per channel, its runs.
+struct CalResult {
+  std::vector<CalibrationParameter> params;
+  std::vector<double> theta, sd;
+  std::vector<double> noise_sd;  // per channel of the fitted datasets
+  int runs = 0;
+  json j;
+};
+
+CalResult read_calibration(const std::string& dir, const std::vector<std::string>& param_args) {
+  CalResult c;
+  std::ifstream in(fs::path(dir) / "calibration.json");
+  c.j = json::parse(in);
+  for (const std::string& a : param_args) c.params.push_back(parse_calibration_parameter(a));
+  for (const auto& p : c.j.at("parameters")) {
+    c.theta.push_back(p.at("value").get<double>());
+    c.sd.push_back(p.at("sd").is_number() ? p.at("sd").get<double>() : kNaN);
+  }
+  for (const auto& r : c.j.at("residuals")) c.noise_sd.push_back(r.at("simulation_noise_sd").get<double>());
+  c.runs = c.j.at("simulations").at("runs").get<int>();
+  return c;
+}
+
+std::vector<std::string> fitted_settings(const CalResult& c) {
+  std::vector<std::string> s;
+  for (std::size_t k = 0; k < c.params.size(); ++k) s.push_back(c.params[k].key + "=" + value_text(c.theta[k]));
+  return s;
+}
+
+// The sensitivities of the fitted channels to the calibration's parameters, per unit of the unit cube,
+// divided by s: least-squares slopes over the calibration's completed runs (a global linear model of
+// each channel across the design; enough to take out what the parameters can mimic).
+std::vector<std::vector<double>> sensitivities(const std::string& dir, const CalResult& c, const std::vector<Dataset>& ds,
+                                               const std::vector<Channel>& ch, const std::vector<double>& s) {
+  const std::size_t p = c.params.size();
+  std::vector<std::vector<double>> out(p, std::vector<double>(ch.size(), 0.0));
+  std::map<std::string, std::size_t> by_name;
+  for (std::size_t i = 0; i < ds.size(); ++i) by_name[ds[i].name] = i;
+  // Per dataset: rows (u, values)
+  std::vector<std::vector<std::pair<std::vector<double>, std::vector<double>>>> rows(ds.size());
+  for (const auto& r : c.j.at("simulations").at("list")) {
+    if (r.at("status") != "completed" || !by_name.count(r.at("dataset").get<std::string>())) continue;
+    const std::size_t i = by_name[r.at("dataset").get<std::string>()];
+    SweepRun sr;
+    const std::string rd = (fs::path(dir) / r.at("folder").get<std::string>()).string();
+    if (!read_run_summary(rd, sr)) continue;
+    std::vector<std::string> why;
+    std::vector<double> v = simulated_values(ds[i], rd, sr.metrics, why);
+    std::vector<double> u;
+    for (std::size_t k = 0; k < p; ++k) u.push_back(c.params[k].unit(r.at("values").at(k).get<double>()));
+    rows[i].push_back({u, v});
+  }
+  std::size_t first = 0;
+  for (std::size_t i = 0; i < ds.size(); ++i) {
+    std::size_t nch = 0;
+    while (first + nch < ch.size() && ch[first + nch].dataset == i) ++nch;
+    for (std::size_t q = 0; q < nch; ++q) {
+      std::vector<std::pair<std::vector<double>, double>> pts;
+      for (const auto& [u, v] : rows[i])
+        if (q < v.size() && std::isfinite(v[q])) pts.push_back({u, v[q]});
+      if (pts.size() < p + 1) continue;
+      Eigen::MatrixXd A(pts.size(), p + 1);
+      Eigen::VectorXd y(pts.size());
+      for (std::size_t m = 0; m < pts.size(); ++m) {
+        A(m, 0) = 1;
+        for (std::size_t k = 0; k < p; ++k) A(m, k + 1) = pts[m].first[k];
+        y(m) = pts[m].second;
+      }
+      const Eigen::VectorXd b = A.colPivHouseholderQr().solve(y);
+      for (std::size_t k = 0; k < p; ++k) out[k][first + q] = b(k + 1) / s[first + q];
+    }
+    first += nch;
+  }
+  return out;
+}
+
+// Channel c's control variable, group (observable) and branch
+struct ChannelShape {
+  std::vector<double> x;
+  std::vector<int> group, branch;
+};
+ChannelShape shape_of(const std::vector<Dataset>& ds, const std::vector<Channel>& ch, std::size_t from, std::size_t to) {
+  ChannelShape s;
+  for (std::size_t c = from; c < to; ++c) {
+    const Observable& o = ds[ch[c].dataset].observables[ch[c].observable];
+    s.x.push_back(o.is_curve() ? o.points[ch[c].point].x : 0.0);
+    s.group.push_back(static_cast<int>(ch[c].dataset * 10000 + ch[c].observable));
+    s.branch.push_back(o.branch == "unloading" ? 1 : o.branch == "loading" ? -1 : 0);
+  }
+  return s;
+}
+
+ordered_json structure_json(const ResidualStructure& s) {
+  ordered_json j;
+  j["channels"] = s.n;
+  j["dof"] = s.dof;
+  j["chi2"] = s.chi2;
+  j["p_chi2"] = s.p_chi2;
+  j["intercept"] = {s.intercept, s.intercept_se};
+  j["trend"] = {num(s.trend), num(s.trend_se)};
+  j["hysteresis"] = {num(s.hysteresis), num(s.hysteresis_se)};
+  j["sign_runs"] = s.runs;
+  j["sign_runs_expected"] = num(s.runs_expected);
+  j["sign_runs_z"] = num(s.runs_z);
+  j["verdict"] = s.structured ? "structured" : "random within the uncertainty: nothing missing";
+  j["reasons"] = s.reasons;
+  return j;
+}
+
+std::string structure_row(const std::string& what, const ResidualStructure& s) {
+  auto pm = [](double v, double se) { return std::isfinite(v) ? fmtv("%+.2f ± %.2f", v, se) : std::string("-"); };
+  return "| " + what + fmtv(" | %d | %.3g | %.2g | ", s.dof, s.chi2, s.p_chi2) + pm(s.intercept, s.intercept_se) + " | " +
+         pm(s.trend, s.trend_se) + " | " + pm(s.hysteresis, s.hysteresis_se) + " | " +
+         (std::isfinite(s.runs_z) ? fmtv("%d (%.1f, z %+.2f)", s.runs, s.runs_expected, s.runs_z) : fmtv("%d", s.runs)) + " | " +
+         (s.structured ? "**structured**: " + s.reasons : std::string("random within the uncertainty: nothing missing")) + " |\n";
+}
+
+}  // namespace
+
+int run_loop_command(const LoopOptions& opt, std::ostream& log) {
+  std::vector<std::string> problems;
+  if (opt.out_dir.empty()) problems.push_back("--out: the loop needs an output folder");
+  if (opt.candidates.empty()) problems.push_back("--candidates: give the candidates file (docs/loop.md)");
+  std::vector<Candidate> cands = opt.candidates.empty() ? std::vector<Candidate>{} : load_candidates(opt.candidates, problems);
+  std::vector<Dataset> ds;  // fitted, then held out
+  std::vector<std::string> all = opt.datasets;
+  all.insert(all.end(), opt.held_out.begin(), opt.held_out.end());
+  for (const std::string& p : all) {
+    try {
+      ds.push_back(load_dataset(p));
+    } catch (const CaseError& e) {
+      for (const CaseProblem& q : e.problems()) problems.push_back(q.text());
+    }
+  }
+  std::vector<CalibrationParameter> params;
+  for (const std::string& a : opt.params) {
+    try {
+      params.push_back(parse_calibration_parameter(a));
+    } catch (const CaseError& e) {
+      for (const CaseProblem& q : e.problems()) problems.push_back(q.text());
+    }
+  }
+  if (opt.datasets.empty()) problems.push_back("give at least one dataset to fit");
+  if (problems.empty())
+    for (const Candidate& c : cands) {
+      for (const std::string& a : c.params)
+        for (const CalibrationParameter& p : params)
+          if (parse_calibration_parameter(a).key == p.key)
+            problems.push_back(opt.candidates + ":" + std::to_string(c.line) + ": candidate `" + c.name + "`: `" + p.key +
+                               "` is already a declared parameter (--params)");
+      for (const Dataset& d : ds) {
+        std::vector<std::string> sets = d.overrides;
+        sets.insert(sets.end(), c.set.begin(), c.set.end());
+        sets.insert(sets.end(), c.nominal.begin(), c.nominal.end());
+        try {
+          load_case(d.case_path, sets);
+        } catch (const CaseError& e) {
+          for (const CaseProblem& q : e.problems())
+            problems.push_back(opt.candidates + ":" + std::to_string(c.line) + ": candidate `" + c.name + "` on " + d.file +
+                               ": " + q.text());
+        }
+      }
+    }
+  if (!problems.empty()) {
+    for (const std::string& p : problems) std::cerr << p << "\n";
+    std::cerr << "tiledem: the loop has " << problems.size() << " problem" << (problems.size() == 1 ? "" : "s")
+              << "; nothing was run\n";
+    return 2;
+  }
+  const std::size_t nfit = opt.datasets.size();
+  const std::vector<Dataset> fitted(ds.begin(), ds.begin() + nfit);
+  const std::vector<Channel> ch = dataset_channels(ds);
+  std::size_t nfit_ch = 0;
+  while (nfit_ch < ch.size() && ch[nfit_ch].dataset < nfit) ++nfit_ch;
+  const fs::path out(opt.out_dir);
+  fs::create_directories(out);
+  int sims = 0;
+
+  try {
+    // 1. Calibrate the declared parameters
+    log << "== loop 1/4: calibrate the declared parameters (" << (out / "before").string() << ")\n";
+    CalibrateOptions c0;
+    c0.datasets = opt.datasets;
+    c0.params = opt.params;
+    c0.out_dir = (out / "before").string();
+    c0.budget = opt.budget;
+    c0.jobs = opt.jobs;
+    c0.threads = opt.threads;
+    c0.run_timeout_s = opt.run_timeout_s;
+    c0.plots = opt.plots;
+    c0.exe = opt.exe;
+    int rc = run_calibrate_command(c0, log);
+    if (rc != 0) return rc;
+    const CalResult before = read_calibration(c0.out_dir, opt.params);
+    sims += before.runs;
+    // s per channel: the measurement's uncertainty and the simulation's scatter of the first calibration
+    // (the same weights before and after, so that the chi^2 compare); held-out channels: the uncertainty
+    std::vector<double> s(ch.size());
+    for (std::size_t c = 0; c < ch.size(); ++c) {
+      const double ns = c < nfit_ch && c < before.noise_sd.size() ? before.noise_sd[c] : 0.0;
+      s[c] = std::sqrt(ch[c].uncertainty * ch[c].uncertainty + ns * ns);
+    }
+
+    // 2. The residual: a run at the fit per dataset
+    log << "== loop 2/4: the residual (a run at the fit per dataset)\n";
+    const std::string tdir = (out / "trace").string();
+    std::vector<TraceRun> base;
+    for (std::size_t i = 0; i < ds.size(); ++i) base.push_back(make_trace_run(ds[i], i, "before", fitted_settings(before)));
+    rc = execute(opt, tdir, ds, base, log);
+    sims += static_cast<int>(base.size());
+    if (rc == 130) return 130;
+    std::vector<double> y0(ch.size(), kNaN);
+    {
+      std::size_t c = 0;
+      for (const TraceRun& t : base) {
+        if (t.run.status != "completed") {
+          std::cerr << "tiledem: error: the run at the fit of " << ds[t.dataset].name << " " << t.run.status << ": "
+                    << t.run.message << " (" << (fs::path(tdir) / t.run.folder).string() << ")\n";
+          return 3;
+        }
+        for (double v : t.values) y0[c++] = v;
+      }
+    }
+    auto residual = [&](const std::vector<double>& y, std::size_t from, std::size_t to) {
+      std::vector<double> r;
+      for (std::size_t c = from; c < to; ++c) r.push_back((y[c] - ch[c].measured) / s[c]);
+      return r;
+    };
+    const std::vector<double> r0 = residual(y0, 0, nfit_ch);
+    for (double v : r0)
+      if (!std::isfinite(v)) {
+        std::cerr << "tiledem: error: the run at the fit does not give every channel (a curve that does not reach a "
+                     "measured x?)\n";
+        return 3;
+      }
+    const int p0 = static_cast<int>(params.size());
+    auto structures = [&](const std::vector<double>& r, int p) {
+      std::vector<std::pair<std::string, ResidualStructure>> out_s;
+      const ChannelShape all_shape = shape_of(ds, ch, 0, nfit_ch);
+      out_s.push_back({"all fitted", residual_structure(r, all_shape.x, all_shape.branch, all_shape.group, p)});
+      std::size_t from = 0;
+      for (std::size_t i = 0; i < nfit && nfit > 1; ++i) {
+        std::size_t to = from;
+        while (to < nfit_ch && ch[to].dataset == i) ++to;
+        const ChannelShape sh = shape_of(ds, ch, from, to);
+        const std::vector<double> ri(r.begin() + from, r.begin() + to);
+        // Each dataset's share of the parameters: p n_i / n
+        out_s.push_back({ds[i].name, residual_structure(ri, sh.x, sh.branch, sh.group,
+                                                         static_cast<int>(std::lround(double(p) * (to - from) / nfit_ch)))});
+        from = to;
+      }
+      return out_s;
+    };
+    const auto st0 = structures(r0, p0);
+    bool structured = false;
+    for (const auto& [n, st] : st0) structured |= st.structured;
+    log << "residual: " << (structured ? "structured: " + st0[0].second.reasons : "random within the uncertainty: nothing missing")
+        << fmtv(" (chi^2 %.3g for %d dof)\n", st0[0].second.chi2, st0[0].second.dof);
+
+    // 3. The trace
+    struct Ranked {
+      std::size_t cand;
+      SignatureMatch m;
+      std::vector<double> sig;
+      std::string status;
+    };
+    std::vector<Ranked> ranking;
+    const auto S = sensitivities(c0.out_dir, before, fitted, std::vector<Channel>(ch.begin(), ch.begin() + nfit_ch), s);
+    if (structured) {
+      log << "== loop 3/4: the trace (" << cands.size() << " candidate" << (cands.size() == 1 ? "" : "s") << ", a run each per fitted dataset)\n";
+      std::vector<TraceRun> cr;
+      for (std::size_t k = 0; k < cands.size(); ++k)
+        for (std::size_t i = 0; i < nfit; ++i) {
+          std::vector<std::string> set = fitted_settings(before);
+          set.insert(set.end(), cands[k].set.begin(), cands[k].set.end());
+          set.insert(set.end(), cands[k].nominal.begin(), cands[k].nominal.end());
+          cr.push_back(make_trace_run(ds[i], i, cands[k].name, set));
+        }
+      rc = execute(opt, tdir, ds, cr, log);
+      sims += static_cast<int>(cr.size());
+      if (rc == 130) return 130;
+      for (std::size_t k = 0; k < cands.size(); ++k) {
+        Ranked rk{k, {}, {}, "completed"};
+        std::vector<double> y(nfit_ch, kNaN);
+        std::size_t c = 0;
+        for (std::size_t i = 0; i < nfit; ++i) {
+          const TraceRun& t = cr[k * nfit + i];
+          if (t.run.status != "completed") rk.status = t.run.status + ": " + t.run.message;
+          for (std::size_t q = 0; q < t.values.size(); ++q) y[c + q] = t.values[q];
+          while (c < nfit_ch && ch[c].dataset == i) ++c;
+        }
+        for (std::size_t q = 0; q < nfit_ch; ++q) {
+          rk.sig.push_back((y[q] - y0[q]) / s[q]);
+          if (!std::isfinite(rk.sig.back()) && rk.status == "completed") rk.status = "its run does not give every channel";
+        }
+        if (rk.status == "completed") rk.m = match_signature(S, rk.sig, r0);
+        ranking.push_back(rk);
+      }
+      std::stable_sort(ranking.begin(), ranking.end(), [](const Ranked& a, const Ranked& b) {
+        const bool ao = a.status == "completed", bo = b.status == "completed";
+        if (ao != bo) return ao;
+        return a.m.cosine > b.m.cosine;
+      });
+      for (const Ranked& rk : ranking)
+        log << fmtv("  %-16s cosine %+.3f strength %.3g explains %.0f %%", cands[rk.cand].name.c_str(), rk.m.cosine,
+                    rk.m.strength, 100 * rk.m.explained)
+            << (rk.status == "completed" ? "" : " (" + rk.status + ")") << "\n";
+    } else {
+      log << "== loop 3/4: no trace: the residual is random within the uncertainty, nothing is missing\n";
+    }
+
+    // 4. Add the best
+    const bool have_best = structured && !ranking.empty() && ranking[0].status == "completed" && ranking[0].m.cosine >= 0.5;
+    bool kept = false;
+    CalResult after;
+    std::vector<double> y1(ch.size(), kNaN), r1;
+    double chi2_0 = 0, chi2_1 = kNaN, ho0 = 0, ho1 = kNaN;
+    for (std::size_t c = 0; c < nfit_ch; ++c) chi2_0 += r0[c] * r0[c];
+    const std::vector<double> h0 = residual(y0, nfit_ch, ch.size());
+    for (double v : h0) ho0 += v * v;
+    const int n = static_cast<int>(nfit_ch);
+    int p1 = p0;
+    std::vector<std::pair<std::string, ResidualStructure>> st1;
+    if (have_best) {
+      const Candidate& best = cands[ranking[0].cand];
+      log << "== loop 4/4: add `" << best.name << "` and calibrate again (" << (out / "after").string() << ")\n";
+      CalibrateOptions c1 = c0;
+      c1.params.insert(c1.params.end(), best.params.begin(), best.params.end());
+      c1.extra_set = best.set;
+      c1.out_dir = (out / "after").string();
+      c1.budget = opt.budget_after;
+      rc = run_calibrate_command(c1, log);
+      if (rc != 0) return rc;
+      after = read_calibration(c1.out_dir, c1.params);
+      sims += after.runs;
+      p1 = static_cast<int>(c1.params.size());
+      std::vector<TraceRun> ar;
+      std::vector<std::string> set = best.set;
+      for (const std::string& x : fitted_settings(after)) set.push_back(x);
+      for (std::size_t i = 0; i < ds.size(); ++i) ar.push_back(make_trace_run(ds[i], i, "after-" + best.name, set));
+      rc = execute(opt, tdir, ds, ar, log);
+      sims += static_cast<int>(ar.size());
+      if (rc == 130) return 130;
+      std::size_t c = 0;
+      bool ok = true;
+      for (const TraceRun& t : ar) {
+        if (t.run.status != "completed") ok = false;
+        for (std::size_t q = 0; q < t.values.size(); ++q) y1[c + q] = t.values[q];
+        while (c < ch.size() && ch[c].dataset == t.dataset) ++c;
+      }
+      r1 = residual(y1, 0, nfit_ch);
+      chi2_1 = 0;
+      for (double v : r1) chi2_1 += v * v;
+      ho1 = 0;
+      for (double v : residual(y1, nfit_ch, ch.size())) ho1 += v * v;
+      if (!ok || !std::isfinite(chi2_1)) chi2_1 = kNaN;
+      if (std::isfinite(chi2_1)) st1 = structures(r1, p1);
+    }
+    // Information criteria: -2 ln L = chi^2 + const for Gaussian errors of known s
+    const double bic0 = chi2_0 + p0 * std::log(double(n)), aic0 = chi2_0 + 2 * p0;
+    const double bic1 = chi2_1 + p1 * std::log(double(n)), aic1 = chi2_1 + 2 * p1;
+    const bool held = ch.size() > nfit_ch;
+    if (have_best && std::isfinite(chi2_1)) kept = bic1 < bic0 && (!held || ho1 < ho0);
+    std::string conclusion;
+    if (!structured) conclusion = "the residual is random within the uncertainty: nothing is missing, nothing added";
+    else if (!have_best) conclusion = "the residual is structured, but no candidate matches it (best cosine below 0.5): nothing added";
+    else if (kept) conclusion = "`" + cands[ranking[0].cand].name + "` added: BIC and the held-out error improve";
+    else conclusion = "`" + cands[ranking[0].cand].name + "` tried and not kept: " +
+                      (!(bic1 < bic0) ? std::string("it does not pay for its parameters (BIC)") : std::string("the held-out datasets do not improve"));
+    log << "loop: " << conclusion << fmtv("; %d simulations\n", sims);
+
+    // 5. Outputs: loop.json
+    ordered_json j;
+    j["command"] = "tiledem loop";
+    j["conclusion"] = conclusion;
+    j["added"] = kept ? ordered_json(cands[ranking[0].cand].name) : ordered_json(nullptr);
+    j["tried"] = have_best ? ordered_json(cands[ranking[0].cand].name) : ordered_json(nullptr);
+    ordered_json jb;
+    for (std::size_t k = 0; k < params.size(); ++k) jb[params[k].key] = {{"value", before.theta[k]}, {"sd", num(before.sd[k])}};
+    j["parameters_before"] = jb;
+    if (have_best) {
+      ordered_json ja;
+      for (std::size_t k = 0; k < after.params.size(); ++k)
+        ja[after.params[k].key] = {{"value", after.theta[k]}, {"sd", num(after.sd[k])}};
+      j["parameters_after"] = ja;
+    }
+    ordered_json js0 = ordered_json::object(), js1 = ordered_json::object();
+    for (const auto& [name, st] : st0) js0[name] = structure_json(st);
+    for (const auto& [name, st] : st1) js1[name] = structure_json(st);
+    j["residual_before"] = js0;
+    if (!st1.empty()) j["residual_after"] = js1;
+    ordered_json jc = ordered_json::array();
+    for (std::size_t c = 0; c < ch.size(); ++c)
+      jc.push_back({{"id", ch[c].id},
+                    {"fitted", c < nfit_ch},
+                    {"measured", ch[c].measured},
+                    {"s", s[c]},
+                    {"before", num(y0[c])},
+                    {"after", num(y1[c])},
+                    {"residual_before", num((y0[c] - ch[c].measured) / s[c])},
+                    {"residual_after", num((y1[c] - ch[c].measured) / s[c])}});
+    j["channels"] = jc;
+    ordered_json jr = ordered_json::array();
+    for (const Ranked& rk : ranking)
+      jr.push_back({{"name", cands[rk.cand].name},
+                    {"source", cands[rk.cand].source},
+                    {"status", rk.status},
+                    {"cosine", rk.m.cosine},
+                    {"strength", rk.m.strength},
+                    {"explained", rk.m.explained},
+                    {"signature_norm", rk.m.norm}});
+    j["ranking"] = jr;
+    j["information_criteria"] = {{"n", n},
+                                 {"before", {{"parameters", p0}, {"chi2", chi2_0}, {"AIC", aic0}, {"BIC", bic0}}},
+                                 {"after", {{"parameters", p1}, {"chi2", num(chi2_1)}, {"AIC", num(aic1)}, {"BIC", num(bic1)}}}};
+    j["held_out"] = {{"channels", ch.size() - nfit_ch}, {"chi2_before", ho0}, {"chi2_after", num(ho1)}};
+    j["simulations"] = sims;
+    write_file_atomic((out / "loop.json").string(), j.dump(2) + "\n");
+
+    // PNGs: per dataset the measured and model curves, and the residuals, before and after
+    std::vector<std::string> pngs;
+    if (opt.plots) {
+      try {
+        for (std::size_t i = 0; i < ds.size(); ++i) {
+          std::vector<std::string> cols = {"x"}, rcols = {"x"};
+          std::vector<std::size_t> idx;
+          for (std::size_t c = 0; c < ch.size(); ++c)
+            if (ch[c].dataset == i) idx.push_back(c);
+          std::map<std::size_t, int> obs_col;
+          for (std::size_t c : idx) obs_col.emplace(ch[c].observable, 0);
+          std::vector<std::string> meas, mod0, mod1, res0, res1;
+          for (auto& [o, col] : obs_col) {
+            const std::string nm = safe_name(ds[i].observables[o].name);
+            col = static_cast<int>(meas.size());
+            meas.push_back("measured_" + nm), mod0.push_back("before_" + nm), mod1.push_back("after_" + nm);
+            res0.push_back("residual_before_" + nm), res1.push_back("residual_after_" + nm);
+          }
+          const std::size_t no = meas.size();
+          for (auto* v : {&meas, &mod0, &mod1}) cols.insert(cols.end(), v->begin(), v->end());
+          for (auto* v : {&res0, &res1}) rcols.insert(rcols.end(), v->begin(), v->end());
+          const std::string nm = safe_name(ds[i].name);
+          const std::string csv = (out / ("data_" + nm + ".csv")).string(), rcsv = (out / ("residuals_" + nm + ".csv")).string();
+          for (const std::string& f : {csv, rcsv}) fs::remove(f);
+          std::string xname;
+          {
+            CsvWriter w(csv, cols), wr(rcsv, rcols);
+            for (std::size_t c : idx) {
+              const Observable& o = ds[i].observables[ch[c].observable];
+              if (xname.empty() && o.is_curve()) xname = o.x_column;
+              const double x = o.is_curve() ? o.points[ch[c].point].x : 0.0;
+              std::vector<double> row(1 + 3 * no, kNaN), rr(1 + 2 * no, kNaN);
+              const int k = obs_col[ch[c].observable];
+              row[0] = rr[0] = x;
+              row[1 + k] = ch[c].measured, row[1 + no + k] = y0[c], row[1 + 2 * no + k] = y1[c];
+              rr[1 + k] = (y0[c] - ch[c].measured) / s[c], rr[1 + no + k] = (y1[c] - ch[c].measured) / s[c];
+              w.row(row);
+              wr.row(rr);
+            }
+          }
+          const bool fitted_ds = i < nfit;
+          LinePlot m;
+          m.csv_path = csv;
+          m.x_column = "x";
+          m.y_columns.assign(cols.begin() + 1, cols.end());
+          m.point_columns = m.y_columns;
+          m.title = ds[i].name + (fitted_ds ? " (fitted)" : " (held out)") + ": measured and the model before/after";
+          m.x_label = xname.empty() ? "channel" : xname;
+          m.y_label = "value (SI, the observable's unit)";
+          m.log_y = true;
+          plot_csv_columns(m, (out / ("data_" + nm + ".png")).string());
+          LinePlot r;
+          r.csv_path = rcsv;
+          r.x_column = "x";
+          r.y_columns.assign(rcols.begin() + 1, rcols.end());
+          r.point_columns = r.y_columns;
+          r.title = ds[i].name + ": normalised residuals before and after";
+          r.x_label = m.x_label;
+          r.y_label = "(model - measured) / s";
+          plot_csv_columns(r, (out / ("residuals_" + nm + ".png")).string());
+          pngs.push_back("data_" + nm + ".png");
+          pngs.push_back("residuals_" + nm + ".png");
+        }
+        if (!ranking.empty()) {
+          std::vector<std::string> cols = {"channel", "minus_residual"};
+          for (const Ranked& rk : ranking) cols.push_back("signature_" + safe_name(cands[rk.cand].name));
+          const std::string csv = (out / "signatures.csv").string();
+          fs::remove(csv);
+          {
+            CsvWriter w(csv, cols);
+            for (std::size_t c = 0; c < nfit_ch; ++c) {
+              std::vector<double> row = {double(c), -r0[c]};
+              for (const Ranked& rk : ranking) row.push_back(rk.sig.empty() ? kNaN : rk.sig[c]);
+              w.row(row);
+            }
+          }
+          LinePlot m;
+          m.csv_path = csv;
+          m.x_column = "channel";
+          m.y_columns.assign(cols.begin() + 1, cols.end());
+          m.point_columns = {"minus_residual"};
+          m.title = "what is missing (-residual) and each candidate's change at its nominal strength, in units of s";
+          m.y_label = "per channel / s";
+          plot_csv_columns(m, (out / "signatures.png").string());
+          pngs.push_back("signatures.png");
+        }
+      } catch (const PlotError& e) {
+        log << "no loop plots: " << e.what() << "\n";
+      }
+    }
+
+    // report.md
+    std::string md = "# The loop: calibrate, residual, trace, add\n\n`tiledem loop`";
+    for (const std::string& d : opt.datasets) md += " " + d;
+    for (const std::string& d : opt.held_out) md += " --held-out " + d;
+    for (const std::string& p : opt.params) md += " --params '" + p + "'";
+    md += " --candidates " + opt.candidates + "\n\n**Conclusion:** " + conclusion + fmtv(". Simulations: %d.\n", sims);
+    md += "\n## Datasets\n\n| dataset | role | case | overrides | channels | source |\n|---|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < ds.size(); ++i) {
+      std::string set;
+      for (const std::string& x : ds[i].overrides) set += (set.empty() ? "`" : ", `") + x + "`";
+      std::size_t nc = 0;
+      for (const Channel& c : ch) nc += c.dataset == i;
+      md += "| " + ds[i].name + " | " + (i < nfit ? "fitted" : "held out") + " | " + ds[i].case_file + " | " + set + " | " +
+            std::to_string(nc) + " | " + ds[i].source + " |\n";
+    }
+    md += "\n## Fitted parameters\n\n| parameter | before | after |\n|---|---|---|\n";
+    auto pv = [](double v, double sd) { return fmtv("%.5g", v) + (std::isfinite(sd) ? fmtv(" ± %.3g", sd) : std::string(" (sd not determined)")); };
+    for (std::size_t k = 0; k < (have_best ? after.params.size() : params.size()); ++k) {
+      const std::string key = have_best ? after.params[k].key : params[k].key;
+      md += "| `" + key + "` | " + (k < params.size() ? pv(before.theta[k], before.sd[k]) : std::string("(not in the model)")) +
+            " | " + (have_best ? pv(after.theta[k], after.sd[k]) : std::string("-")) + " |\n";
+    }
+    md += "\nCalibrations: `before/report.md`" + std::string(have_best ? ", `after/report.md`" : "") + ".\n";
+    md += "\n## Residuals\n\nr = (run at the fit − measured) / s, s² = uncertainty² + the simulation's scatter² (the "
+          "first calibration's surrogate noise; held-out channels: the uncertainty). Structure: least squares of r on an "
+          "intercept, a trend against each curve's x normalised to [−1, 1] and a hysteresis term (+1 unloading, −1 "
+          "loading); structured when χ²'s p < 0.01, a term is beyond 3 se, or the sign runs are too few (z < −2.58).\n\n"
+          "| residual | dof | χ² | p | intercept | trend | hysteresis | sign runs (expected, z) | verdict |\n"
+          "|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& [name, st] : st0) md += structure_row("before: " + name, st);
+    for (const auto& [name, st] : st1) md += structure_row("after: " + name, st);
+    md += "\n| channel | role | measured | s | before | r before | after | r after |\n|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t c = 0; c < ch.size(); ++c)
+      md += "| " + ch[c].id + " | " + (c < nfit_ch ? "fitted" : "held out") + fmtv(" | %.5g | %.3g | %.5g | %+.2f | ", ch[c].measured, s[c], y0[c], (y0[c] - ch[c].measured) / s[c]) +
+            (std::isfinite(y1[c]) ? fmtv("%.5g | %+.2f |", y1[c], (y1[c] - ch[c].measured) / s[c]) : std::string("- | - |")) + "\n";
+    md += "\n## Candidates\n\n";
+    if (ranking.empty()) md += "Not traced: the residual is random within the uncertainty.\n";
+    else {
+      md += "Signature: (run with the candidate at its nominal strength − run at the fit) / s per channel; both it and the "
+            "residual projected off the declared parameters' sensitivities (slopes over the calibration's runs). cosine = "
+            "−s·r/(|s||r|); strength α = −s·r/|s|² (in units of the nominal); explained = the share of |r|² that α s removes.\n\n"
+            "| rank | candidate | set | nominal | cosine | strength | explained | source |\n|---|---|---|---|---|---|---|---|\n";
+      for (std::size_t k = 0; k < ranking.size(); ++k) {
+        const Candidate& c = cands[ranking[k].cand];
+        std::string set, nom;
+        for (const std::string& x : c.set) set += (set.empty() ? "`" : ", `") + x + "`";
+        for (const std::string& x : c.nominal) nom += (nom.empty() ? "`" : ", `") + x + "`";
+        md += fmtv("| %zu | ", k + 1) + c.name + " | " + set + " | " + nom + " | " +
+              (ranking[k].status == "completed" ? fmtv("%+.3f | %.3g | %.0f %%", ranking[k].m.cosine, ranking[k].m.strength,
+                                                      100 * ranking[k].m.explained)
+                                                : "- | - | " + ranking[k].status) +
+              " | " + c.source + " |\n";
+      }
+    }
+    md += "\n## Information criteria and held-out error\n\n−2 ln L = χ² + const for Gaussian errors of known s; "
+          "AIC = χ² + 2p, BIC = χ² + p ln n (n = fitted channels). The decision uses BIC: its penalty (ln n per "
+          "parameter) is the larger for n ≥ 8 and it picks the true model as n grows, so the loop does not add an "
+          "effect the data do not demand.\n\n| model | p | χ² (fitted) | AIC | BIC | χ² held out |\n|---|---|---|---|---|---|\n";
+    md += fmtv("| before | %d | %.4g | %.4g | %.4g | %s |\n", p0, chi2_0, aic0, bic0, held ? fmtv("%.4g", ho0).c_str() : "-");
+    if (have_best)
+      md += fmtv("| after (+ %s) | %d | %.4g | %.4g | %.4g | %s |\n", cands[ranking[0].cand].name.c_str(), p1, chi2_1, aic1,
+                 bic1, held ? fmtv("%.4g", ho1).c_str() : "-");
+    md += fmtv("\nn = %d fitted channels, %zu held out.\n", n, ch.size() - nfit_ch);
+    md += fmtv("\n## Simulations\n\n%d in all: %d in the first calibration, %zu at its fit, %zu for the signatures",
+               sims, before.runs, base.size(), structured ? cands.size() * nfit : std::size_t(0));
+    if (have_best) md += fmtv(", %d in the second calibration, %zu at its fit", after.runs, ds.size());
+    md += ".\n";
+    if (!pngs.empty()) {
+      md += "\n## Plots\n\n";
+      for (const std::string& p : pngs) md += "- `" + p + "`\n";
+    }
+    write_file_atomic((out / "report.md").string(), md);
+    log << "results in " << opt.out_dir << " (report.md, loop.json)\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "tiledem: error: " << e.what() << "\n";
+    return 4;
+  }
+}
+
+}  // namespace tiledem

@@ -1,0 +1,81 @@
+// `tiledem loop DATASET... --params key.path=[lo,hi] ... --candidates CANDIDATES.yaml
+// [--held-out DATASET ...] --out DIR`: calibrate, look at what the model still cannot explain, trace it
+// to a missing effect, add it, and report before and after (issue 14; docs/loop.md).
+//
+//  1. Calibrate the declared parameters on the datasets (tiledem calibrate, DIR/before).
+//  2. Residual: one run at the fitted parameters per dataset (held-out ones too); per channel
+//     r = (simulated - measured) / s, s^2 = the measurement's uncertainty^2 + the simulation's own
+//     scatter^2 (the noise variance of the calibration's surrogate). Its structure by least squares of r
+//     on an intercept, a linear trend against each curve's x (the control variable: the cycle, the
+//     pressure) and a hysteresis term (+1 on `branch: unloading`, -1 on `branch: loading` observables),
+//     with a chi-square test (dof = channels - parameters) and a Wald-Wolfowitz runs test on the signs.
+//     Verdict "structured" when chi^2's upper tail p < 0.01, a term is more than 3 standard errors from
+//     zero, or the signs have fewer runs than chance allows (z < -2.58); otherwise "random within the
+//     uncertainty: nothing missing", and the loop stops there (the trace is not run).
+//  3. Trace: per candidate (a case-file option set with its source, CANDIDATES.yaml) one run with it on
+//     at its nominal strength at the fitted parameters; signature = (run - base run) / s per channel.
+//     Both the signature and the residual are projected off what the declared parameters can do
+//     (their sensitivities: the least-squares slopes of the calibration's runs in the unit cube), and
+//     matched: strength alpha = -(s.r)/(s.s), cosine = -(s.r)/(|s||r|) (a candidate that would have to
+//     be switched on with a negative strength scores < 0). Ranked by the cosine.
+//  4. Add the best (cosine >= 0.5: it explains a quarter of the residual or more): calibrate again
+//     with its parameters (DIR/after), one run at the new fit per dataset; keep it only when the BIC of
+//     the fitted datasets falls and the held-out datasets' chi^2 falls too.
+//  5. Report: DIR/loop.json, DIR/report.md and PNGs (measured and model before/after, residuals
+//     before/after, the candidates' matched signatures).
+#pragma once
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace tiledem {
+
+struct LoopOptions {
+  std::vector<std::string> datasets;   // fitted
+  std::vector<std::string> held_out;   // not fitted; judged before and after
+  std::vector<std::string> params;     // key.path=[lo,hi] of the declared parameters
+  std::string candidates;              // CANDIDATES.yaml
+  std::string out_dir;
+  int budget = 0, budget_after = 0;    // design points of the two calibrations (0: tiledem calibrate's default)
+  int jobs = 1, threads = 1;
+  double run_timeout_s = 0;
+  bool plots = true;
+  std::string exe = "/proc/self/exe";
+};
+
+// The command. Never throws; exit status: 0 done (whatever it concluded), 2 bad input (nothing run),
+// 3 a run the residual needs failed, or a calibration's own status (3, 130).
+int run_loop_command(const LoopOptions& opt, std::ostream& log);
+
+// ---- The pieces, for tests --------------------------------------------------------------------------
+
+// The structure of normalised residuals r (unit variance if nothing is missing). x: each channel's
+// control variable (any scale; normalised to [-1, 1] within each group, 0 for a group of one value);
+// branch: +1 unloading, -1 loading, 0 neither; group: the observable (the order of the signs for the
+// runs test is the order given). fitted: the parameters fitted to them (chi^2's dof = n - fitted).
+struct ResidualStructure {
+  int n = 0, dof = 0;
+  double chi2 = 0, p_chi2 = 1;             // p: upper tail of chi^2 with dof
+  double intercept = 0, intercept_se = 0;
+  double trend = 0, trend_se = 0;          // per unit of normalised x (NaN: no x varies)
+  double hysteresis = 0, hysteresis_se = 0;  // half the mean unloading minus loading residual (NaN: no two branches)
+  int runs = 0;
+  double runs_expected = 0, runs_z = 0;    // NaN when the signs are all alike
+  bool structured = false;
+  std::string reasons;                     // what made it structured ("" when not)
+};
+ResidualStructure residual_structure(const std::vector<double>& r, const std::vector<double>& x,
+                                     const std::vector<int>& branch, const std::vector<int>& group, int fitted);
+
+// How a signature s explains a residual r after both are projected off the columns of S (n x p,
+// column-major in `sensitivities`, one vector per declared parameter; empty: none).
+struct SignatureMatch {
+  double cosine = 0;        // -(s.r)/(|s||r|) of the projections
+  double strength = 0;      // alpha minimising |r + alpha s|: in units of the nominal strength
+  double explained = 0;     // share of |r|^2 that alpha s removes (cosine^2 when alpha > 0, else 0)
+  double norm = 0;          // |s| after the projection (0: the parameters can mimic it all)
+};
+SignatureMatch match_signature(const std::vector<std::vector<double>>& sensitivities, const std::vector<double>& s,
+                               const std::vector<double>& r);
+
+}  // namespace tiledem

@@ -1,0 +1,104 @@
+#!/bin/bash
+# `tiledem loop` on data with an effect nobody declared, and on data without one.
+# Truth: tiledem itself, tests/inputs/small_press.yaml with four servo cycles (20 <-> 5 kPa), at
+# k1 = 2000 N/m. "hidden": the hysteretic normal contact switched on (Walton-Braun/Luding,
+# k2/k1 = 3); "control": the plain linear contact. Each gives a fitted dataset (the loading and the
+# unloading secant modulus of every cycle: two curves against the cycle number, 8 channels) and a
+# held-out one (the same at 40 kPa). Noise: Gaussian, 5 % of each value (seeded), which is also the
+# stated uncertainty. The loop calibrates k_n alone (the declared linear model), then:
+#  - hidden: the residual must be structured, the trace must rank `hysteretic` first, adding it must
+#    lower BIC and the held-out chi^2, and the fitted k2/k1 must be 3 within the tolerance below;
+#  - control: the residual must be random within the uncertainty and nothing added (no trace run).
+# Bad input (a candidate key the case refuses) exits 2 before anything runs.
+# Usage: cli_loop.sh PATH/TO/tiledem REPO_ROOT
+set -euo pipefail
+tiledem=$(realpath "$1")
+repo=$(realpath "$2")
+# CLI_LOOP_KEEP=DIR: work in DIR and keep it (to read the reports)
+if [ -n "${CLI_LOOP_KEEP:-}" ]; then tmp=$CLI_LOOP_KEEP; mkdir -p "$tmp"; else tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT; fi
+cd "$tmp"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+export OMP_NUM_THREADS=1
+
+cp "$repo/tests/inputs/small_press.yaml" press.yaml
+cands="$repo/assets/candidates/compression.yaml"
+four='walls.1.motion.cycles=4'
+hyst=(--set contact.normal=hysteretic --set 'pairs.*.k2_over_k1=3')
+truth() {  # name, extra --set ...
+  local n=$1; shift
+  "$tiledem" run press.yaml --set "$four" --set 'pairs.*.kn_N_m=2000' "$@" --out "truth_$n" --threads 1 --no-plots \
+    > "truth_$n.log" 2>&1 || { cat "truth_$n.log"; fail "the truth run $n failed"; }
+}
+truth hidden "${hyst[@]}" & truth hidden40 "${hyst[@]}" --set walls.1.motion.target_high_Pa=40000 & wait
+truth control & truth control40 --set walls.1.motion.target_high_Pa=40000 & wait
+
+# A dataset from a truth run: the two moduli of every cycle, 5 % noise (seed fixed), 5 % uncertainty
+dataset() {  # folder, truth folder, extra override, seed
+  mkdir -p "$1"
+  python3 - "$2/compression_cycles.csv" "$1" "$4" <<'PY'
+import csv, random, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+rng = random.Random(int(sys.argv[3]))
+for col, rel in (("modulus_loading_Pa", 0.05), ("modulus_unloading_Pa", 0.05), ("irreversible_strain", 0.2)):
+    with open(f"{sys.argv[2]}/{col}.csv", "w") as f:
+        f.write(f"cycle,{col},uncertainty\n")
+        for r in rows:
+            v = float(r[col])
+            f.write(f"{r['cycle']},{v * (1 + rel * rng.gauss(0, 1))!r},{rel * v!r}\n")
+PY
+  cat > "$1/dataset.yaml" <<YAML
+source: made by tiledem run tests/inputs/small_press.yaml ($2; tests/scripts/cli_loop.sh), 5 % noise
+case: ../press.yaml
+set: ['$four'$3]
+observables:
+  - {curve: {file: compression_cycles.csv, x: cycle, y: modulus_loading_Pa, points: modulus_loading_Pa.csv}, unit: Pa, branch: loading}
+  - {curve: {file: compression_cycles.csv, x: cycle, y: modulus_unloading_Pa, points: modulus_unloading_Pa.csv}, unit: Pa, branch: unloading}
+  - {curve: {file: compression_cycles.csv, x: cycle, y: irreversible_strain, points: irreversible_strain.csv}, unit: '1'}
+YAML
+}
+dataset hidden truth_hidden "" 1
+dataset hidden40 truth_hidden40 ", 'walls.1.motion.target_high_Pa=40000'" 2
+dataset control truth_control "" 3
+dataset control40 truth_control40 ", 'walls.1.motion.target_high_Pa=40000'" 4
+
+# Bad input: a candidate key the case refuses; nothing runs
+sed 's/k2_over_k1=3/k2_over_k1=0.5/' "$cands" > bad.yaml
+set +e
+"$tiledem" loop hidden --params 'pairs.*.kn_N_m=log[1000,8000]' --candidates bad.yaml --out badout > bad.log 2>&1; rc=$?
+set -e
+[ "$rc" = 2 ] && grep -q "bad.yaml:.*hysteretic.*k2_over_k1" bad.log && [ ! -d badout/before ] ||
+  { cat bad.log; fail "a refused candidate setting not refused before running (exit $rc)"; }
+
+loop() {  # name
+  /usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "$1" --held-out "${1}40" --params 'pairs.*.kn_N_m=log[1000,8000]' \
+    --candidates "$cands" --budget 5 --budget-after 8 --jobs 2 --out "loop_$1" > "loop_$1.log" 2>&1 ||
+    { cat "loop_$1.log"; fail "the loop on $1 failed"; }
+  grep -v "^\[" "loop_$1.log" | grep -v "^ *run " || true
+}
+loop hidden
+loop control
+python3 - loop_hidden/loop.json loop_control/loop.json <<'PY'
+import json, sys
+h, c = (json.load(open(p)) for p in sys.argv[1:3])
+rb = h["residual_before"]["all fitted"]
+print("hidden: before", rb["verdict"], rb["reasons"])
+print("hidden: ranking", [(r["name"], round(r["cosine"], 3)) for r in h["ranking"]])
+ic = h["information_criteria"]
+print("hidden: BIC %.1f -> %.1f, chi2 %.1f -> %.1f, held-out chi2 %.1f -> %.1f; after: %s"
+      % (ic["before"]["BIC"], ic["after"]["BIC"], ic["before"]["chi2"], ic["after"]["chi2"],
+         h["held_out"]["chi2_before"], h["held_out"]["chi2_after"], h["parameters_after"]))
+print("hidden: simulations", h["simulations"], "; control: simulations", c["simulations"])
+print("control:", c["residual_before"]["all fitted"]["verdict"], c["residual_before"]["all fitted"]["reasons"],
+      "chi2 %.2f dof %d" % (c["residual_before"]["all fitted"]["chi2"], c["residual_before"]["all fitted"]["dof"]))
+assert rb["verdict"] == "structured", rb
+assert h["ranking"][0]["name"] == "hysteretic", h["ranking"]
+assert h["added"] == "hysteretic", h["conclusion"]
+assert ic["after"]["BIC"] < ic["before"]["BIC"] and h["held_out"]["chi2_after"] < h["held_out"]["chi2_before"]
+k21 = h["parameters_after"]["pairs.*.k2_over_k1"]
+assert abs(k21["value"] - 3) < 1.0, k21
+assert c["residual_before"]["all fitted"]["verdict"].startswith("random"), c["residual_before"]
+assert c["added"] is None and c["ranking"] == [], c["conclusion"]
+PY
+for f in report.md loop.json; do [ -f "loop_hidden/$f" ] || fail "no $f"; done
+grep -q "## Candidates" loop_hidden/report.md || fail "report.md has no candidates"
+echo "cli_loop: ok"
