@@ -2,10 +2,11 @@
 # `tiledem loop` on data with an effect nobody declared, and on data without one.
 # Truth: tiledem itself, tests/inputs/small_press.yaml with four servo cycles (20 <-> 5 kPa), at
 # k1 = 2000 N/m. "hidden": the hysteretic normal contact switched on (Walton-Braun/Luding,
-# k2/k1 = 3); "control": the plain linear contact. Each gives a fitted dataset (the loading and the
-# unloading secant modulus of every cycle: two curves against the cycle number, 8 channels) and a
-# held-out one (the same at 40 kPa). Noise: Gaussian, 5 % of each value (seeded), which is also the
-# stated uncertainty. The loop calibrates k_n alone (the declared linear model), then:
+# k2/k1 = 3); "control": the plain linear contact. Each gives a fitted dataset (per cycle the loading
+# and the unloading secant modulus and the irreversible strain: three curves against the cycle
+# number, 12 channels) and a held-out one (the same at 40 kPa). Noise: Gaussian, seeded, 5 % of each
+# modulus and 25 % of each irreversible strain; stated uncertainties 10 % and 50 % (the noise and the
+# specimen scatter, below). The loop calibrates k_n alone (the declared linear model), then:
 #  - hidden: the residual must be structured, the trace must rank `hysteretic` first, adding it must
 #    lower BIC and the held-out chi^2, and the fitted k2/k1 must be 3 within the tolerance below;
 #  - control: the residual must be random within the uncertainty and nothing added (no trace run).
@@ -32,22 +33,28 @@ truth() {  # name, extra --set ...
 truth hidden "${hyst[@]}" & truth hidden40 "${hyst[@]}" --set walls.1.motion.target_high_Pa=40000 & wait
 truth control & truth control40 --set walls.1.motion.target_high_Pa=40000 & wait
 
-# A dataset from a truth run: the two moduli of every cycle, 5 % noise (seed fixed), 5 % uncertainty
+# A dataset from a truth run: per cycle the two moduli and the irreversible strain, seeded noise
 dataset() {  # folder, truth folder, extra override, seed
   mkdir -p "$1"
   python3 - "$2/compression_cycles.csv" "$1" "$4" <<'PY'
 import csv, random, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 rng = random.Random(int(sys.argv[3]))
-for col, rel in (("modulus_loading_Pa", 0.05), ("modulus_unloading_Pa", 0.05), ("irreversible_strain", 0.2)):
+# (column, noise, uncertainty): the noise added to each value, and the stated standard uncertainty =
+# the noise and the specimen scatter of this 300-granule bed combined: between two runs at k = 2000
+# and 2100 N/m the moduli of a cycle differ by up to 9 % (7.34e5 vs 8.03e5 Pa, loading, cycle 1) and
+# the irreversible strain by a factor 1.8 (0.0023 vs 0.0013, cycle 2); under the hysteretic law the
+# loading modulus of cycle 1 ranges 7.5e5 - 9.7e5 Pa over four runs near the fit
+for col, noise, unc in (("modulus_loading_Pa", 0.05, 0.10), ("modulus_unloading_Pa", 0.05, 0.10),
+                        ("irreversible_strain", 0.25, 0.50)):
     with open(f"{sys.argv[2]}/{col}.csv", "w") as f:
         f.write(f"cycle,{col},uncertainty\n")
         for r in rows:
             v = float(r[col])
-            f.write(f"{r['cycle']},{v * (1 + rel * rng.gauss(0, 1))!r},{rel * v!r}\n")
+            f.write(f"{r['cycle']},{v * (1 + noise * rng.gauss(0, 1))!r},{unc * v!r}\n")
 PY
   cat > "$1/dataset.yaml" <<YAML
-source: made by tiledem run tests/inputs/small_press.yaml ($2; tests/scripts/cli_loop.sh), 5 % noise
+source: made by tiledem run tests/inputs/small_press.yaml ($2; tests/scripts/cli_loop.sh), noise 5 % (moduli), 25 % (irreversible strain)
 case: ../press.yaml
 set: ['$four'$3]
 observables:
@@ -94,8 +101,14 @@ assert rb["verdict"] == "structured", rb
 assert h["ranking"][0]["name"] == "hysteretic", h["ranking"]
 assert h["added"] == "hysteretic", h["conclusion"]
 assert ic["after"]["BIC"] < ic["before"]["BIC"] and h["held_out"]["chi2_after"] < h["held_out"]["chi2_before"]
+# Recovery: k2/k1 within 20 % of 3, k1 within 25 % of 2000 N/m. Not within 2 sd: the second fit has 8
+# runs in two parameters, and its surrogate takes too little of the specimen scatter as noise, so its
+# sd is too small (measured: k2/k1 = 3.06 +- 0.075, k1 = 1736 +- 100 N/m, 2.6 sd from 2000; with other
+# noise levels while this test was set up: 3.17 +- 0.19 and 2.60 +- 0.04, k1 = 1674 and 2217 N/m)
 k21 = h["parameters_after"]["pairs.*.k2_over_k1"]
-assert abs(k21["value"] - 3) < 1.0, k21
+k1 = h["parameters_after"]["pairs.*.kn_N_m"]
+assert abs(k21["value"] - 3) < 0.6, k21
+assert abs(k1["value"] / 2000 - 1) < 0.25, k1
 assert c["residual_before"]["all fitted"]["verdict"].startswith("random"), c["residual_before"]
 assert c["added"] is None and c["ranking"] == [], c["conclusion"]
 PY
