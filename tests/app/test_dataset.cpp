@@ -103,6 +103,20 @@ TEST_CASE("a metric and a curve make one channel per value, with the curve's x a
   CHECK(ch[2].measured == 8000);
   CHECK(ch[2].uncertainty == 100);
   CHECK(ch[2].controls.at("t_s") == 0.3);
+  CHECK(ds.observables[1].branch.empty());
+}
+
+TEST_CASE("an observable's branch of a load cycle: loading or unloading, anything else refused at its line", "[dataset]") {
+  const std::string curve = "  - curve: {file: timeseries.csv, x: t_s, y: punch_pressure_Pa, points: points.csv}\n"
+                            "    unit: Pa\n    uncertainty: 100\n";
+  const std::string pts = "t_s,punch_pressure_Pa\n0.2,5000\n";
+  const Dataset ds = load_dataset(dataset_dir("branch", head() + curve + "    branch: unloading\n", pts).string());
+  CHECK(ds.observables[0].branch == "unloading");
+  const fs::path bad = dataset_dir("badbranch", head() + curve + "    branch: reloading\n", pts);
+  const std::string p = problems(bad);
+  CHECK_THAT(p, Catch::Contains("dataset.yaml:8:"));
+  CHECK_THAT(p, Catch::Contains("reloading"));
+  CHECK_THAT(p, Catch::Contains("unloading"));
 }
 
 TEST_CASE("bad data is refused with the file and the line", "[dataset]") {
