@@ -108,6 +108,8 @@ observers:
     cell_m: 0.001
     width_m: 0.0015                # about one mass-mean simulated granule diameter (1.3 mm)
     stages: [feed]                 # also the map right after the shoe has returned
+  - kind: granule_pictures         # granules_plan_NNNNNN.png, granules_side_y_NNNNNN.png (docs/press.md)
+    every_s: 0.05                  # and at every stage end: about 14 frames
 
 neighbour:
   skin_m: 0.0003                   # a flowing bed: a skin of 0.3 mm (0.4 r_min) rebuilds the lists less often

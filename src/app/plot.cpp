@@ -153,6 +153,14 @@ std::string label_from_column(const std::string& column) {
   return unit.empty() ? base : base + " (" + unit + ")";
 }
 
+void plot_with_script(const std::string& png_path, const PlotOptions& options,
+                      const std::function<std::string(const std::string&, const std::function<std::string(const std::string&)>&)>& script) {
+  TempFiles temps;
+  const std::string temp_png = temps.make(png_path, ".png");
+  const std::string text = script(temp_png, [&](const std::string& suffix) { return temps.make(png_path, suffix); });
+  render(text, temp_png, png_path, options, temps);
+}
+
 bool gnuplot_available(const std::string& gnuplot, std::string* version) {
   RunResult r = run_program({gnuplot, "--version"});
   if (r.spawn_error || r.exit_code != 0) return false;

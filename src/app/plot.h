@@ -4,6 +4,7 @@
 // displacement) and heat maps of 2-D arrays (a density map of the filled die).
 #pragma once
 #include <array>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -85,6 +86,14 @@ void plot_csv_columns(const LinePlot& plot, const std::string& png_path, const P
 // Draw `map` to the PNG `png_path`, cells as rectangles, equal scales on both axes. Throws
 // PlotError or OutputError.
 void plot_heat_map(const HeatMap& map, const std::string& png_path, const PlotOptions& options = {});
+
+// A plot drawn by the caller's own gnuplot script: script(temp_png, temp) returns the script, which
+// must write the PNG temp_png; temp(suffix) gives the path of a temporary file next to the PNG (for
+// data; removed afterwards, whatever happens). The PNG is published as `png_path` atomically. Throws
+// PlotError or OutputError as the plots above.
+void plot_with_script(const std::string& png_path, const PlotOptions& options,
+                      const std::function<std::string(const std::string& temp_png,
+                                                      const std::function<std::string(const std::string&)>& temp)>& script);
 
 // Whether `gnuplot` (an executable name or path) runs; its version line in `version` when given.
 bool gnuplot_available(const std::string& gnuplot = "gnuplot", std::string* version = nullptr);

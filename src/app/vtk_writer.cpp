@@ -194,8 +194,10 @@ void write_granules_vtp(const std::string& path, const Particles& p, double time
   field.arrays.push_back(string_array("material_names", material_names));
   sections.push_back(std::move(field));
 
-  Section pd{"PointData", "Scalars=\"radius\" Vectors=\"velocity\"", {}};
+  // `diameter` is the active scalar: ParaView colours the granules by size without a choice
+  Section pd{"PointData", "Scalars=\"diameter\" Vectors=\"velocity\"", {}};
   pd.arrays.push_back(span_array("Float64", "radius", 1, p.radius.data(), n));
+  pd.arrays.push_back(generated_array<double>("Float64", "diameter", n, [r = p.radius.data()](std::size_t i) { return 2 * r[i]; }));
   pd.arrays.push_back(span_array("Float64", "velocity", 3, reinterpret_cast<const double*>(p.v.data()), 3 * n));
   pd.arrays.back().tuples = n;
   pd.arrays.push_back(span_array("Float64", "angular_velocity", 3, reinterpret_cast<const double*>(p.w.data()), 3 * n));

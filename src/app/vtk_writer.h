@@ -14,7 +14,8 @@
 namespace tiledem {
 
 // Write the granules of `p` to `path` (.vtp): points = centres (m, world frame); point data
-// `radius` (m), `velocity` (m/s, 3 components), `angular_velocity` (rad/s, 3 components),
+// `radius` (m), `diameter` (m, 2 x radius: the active scalar, so ParaView colours the granules by
+// size when the file opens), `velocity` (m/s, 3 components), `angular_velocity` (rad/s, 3 components),
 // `size_class`, `coordination`, `id`, `material` (index into `material_names`); field data
 // `TimeValue` (s, the simulated time, which ParaView shows) and `material_names` (strings).
 // Each granule is also a vertex cell, so ParaView draws points without a filter (use the

@@ -88,6 +88,7 @@ TEST_CASE("granule .vtp round-trips through VTK's reader", "[vtk]") {
       CHECK(j["point_data"]["angular_velocity"]["values"][3 * i + k].get<double>() == p.w[i][k]);
     }
     CHECK(j["point_data"]["radius"]["values"][i].get<double>() == p.radius[i]);
+    CHECK(j["point_data"]["diameter"]["values"][i].get<double>() == 2 * p.radius[i]);
     CHECK(j["point_data"]["id"]["values"][i].get<double>() == static_cast<double>(p.id[i]));
     CHECK(j["point_data"]["material"]["values"][i].get<int>() == p.material[i]);
     CHECK(j["point_data"]["size_class"]["values"][i].get<int>() == p.size_class[i]);

@@ -9,6 +9,7 @@
   X(plots_observer)               \
   X(wall_forces_observer)         \
   X(section_picture_observer)     \
+  X(granule_pictures_observer)    \
   X(compression_cycles_observer)  \
   X(density_map_observer)         \
   X(shear_cell_observer)          \
