@@ -192,6 +192,7 @@ TEST_CASE("granule_pictures refuses bad keys, naming them", "[pictures]") {
   CHECK_THROWS_WITH(load("width_px: 50"), Catch::Contains("observers[0].width_px"));
   CHECK_THROWS_WITH(load("diameter_range_m: [0.002, 0.001]"), Catch::Contains("observers[0].diameter_range_m") && Catch::Contains("lo < hi"));
   CHECK_THROWS_WITH(load("feature_angle_deg: 0"), Catch::Contains("observers[0].feature_angle_deg"));
+  CHECK_THROWS_WITH(load("prefix: ../x"), Catch::Contains("observers[0].prefix") && Catch::Contains("letters, digits"));
 }
 
 TEST_CASE("granule_pictures: a run writes the plan and side series, framed pixel for pixel", "[pictures][observer]") {

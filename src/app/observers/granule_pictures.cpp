@@ -3,8 +3,8 @@
 // radius coloured by diameter (viridis, colour bar in mm), nearer granules over farther ones, the walls'
 // outlines at their current pose (the die's pocket, the shoe), axes in mm and the simulated time in the
 // title (src/app/granule_picture.h draws them). Written at the start, every `every_s` of simulated time
-// (or `every_steps`) and at every stage end, as granules_<view>_NNNNNN.png with <view> = plan, side_y or
-// side_x; the frame numbers are shared by the views. Only with plots on (not under --no-plots); a
+// (or `every_steps`) and at every stage end, as <prefix>_<view>_NNNNNN.png (prefix `granules` unless
+// given) with <view> = plan, side_y or side_x; the frame numbers are shared by the views. Only with plots on (not under --no-plots); a
 // gnuplot failure is a warning, once, and the run goes on without pictures.
 #include <algorithm>
 #include <cmath>
@@ -30,6 +30,7 @@ struct PicturesParams : ObserverParams {
   int width_px = 1200;
   double d_lo_m = 0, d_hi_m = 0;         // 0, 0: from the sieve
   double feature_deg = 30;
+  std::string prefix = "granules";       // of the file names
 };
 
 const char* view_name(ViewAxis a) {
@@ -56,6 +57,10 @@ std::vector<SchemaNode> fields() {
                    "smallest and largest (as simulated, after coarse-graining)",
                    number_key("", ""))
               .items(2, 2),
+          string_key("prefix",
+                     "the files' names begin with it: <prefix>_plan_NNNNNN.png (letters, digits, `_`), so that two entries "
+                     "(a whole view and a slice) do not write over each other")
+              .def("granules"),
           number_key("feature_angle_deg",
                      "a wall-mesh edge is drawn where the normals of its two triangles differ by more than this (deg); "
                      "boundary edges and the silhouette in the view are drawn always")
@@ -92,6 +97,11 @@ void read(casefile::Context& ctx, const casefile::MapReader& m, const CaseConfig
               "needs 0 <= lo < hi (m), got [" + fmt("%g", d[0]) + ", " + fmt("%g", d[1]) + "]");
   }
   p->feature_deg = m.number("feature_angle_deg");
+  p->prefix = m.str("prefix");
+  const bool word = !p->prefix.empty() && std::all_of(p->prefix.begin(), p->prefix.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+  });
+  if (!word) ctx.add(m.at("prefix"), m.path("prefix"), "`" + p->prefix + "` is not a file-name prefix: letters, digits and `_` only");
   o.params = p;
 }
 
@@ -112,7 +122,7 @@ class GranulePictures : public PeriodicObserver {
   }
 
   std::vector<std::string> files() const override {
-    return {"granules_plan_######.png", "granules_side_y_######.png", "granules_side_x_######.png"};
+    return {p_.prefix + "_plan_######.png", p_.prefix + "_side_y_######.png", p_.prefix + "_side_x_######.png"};
   }
 
   void start(RunContext& ctx, bool restarted) override {
@@ -175,8 +185,9 @@ class GranulePictures : public PeriodicObserver {
                    std::to_string(pic.granules_drawn) + " granules shown";
       text.u_label = a == ViewAxis::side_x ? "y (mm)" : "x (mm)";
       text.v_label = a == ViewAxis::plan_z ? "y (mm)" : "z (mm)";
-      char name[48];
-      std::snprintf(name, sizeof name, "granules_%s_%06lld.png", view_name(a), static_cast<long long>(frame));
+      char number[16];
+      std::snprintf(number, sizeof number, "%06lld", static_cast<long long>(frame));
+      const std::string name = p_.prefix + "_" + view_name(a) + "_" + number + ".png";
       try {
         write_picture_png(pic, spec, text, (fs::path(ctx.out) / name).string());
       } catch (const std::exception& e) {
