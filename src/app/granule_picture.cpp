@@ -130,6 +130,12 @@ void draw_disc(Raster& r, double ci, double cj, double r_px, Rgb fill, Rgb rim, 
     }
 }
 
+void draw_granule(Raster& r, const PixelFrame& f, double u, double v, double r_m, double t) {
+  const Rgb fill = viridis(t), rim{fill.r * 0.55, fill.g * 0.55, fill.b * 0.55};
+  const double r_px = r_m / f.px_m;
+  draw_disc(r, f.i_of(u), f.j_of(v), r_px, fill, rim, std::clamp(0.12 * r_px, 1.0, 3.0));
+}
+
 void draw_segment(Raster& r, double i0, double j0, double i1, double j1, Rgb c, double width_px) {
   const double hw = 0.5 * width_px, di = i1 - i0, dj = j1 - j0, len2 = di * di + dj * dj;
   const int a0 = std::max(0, static_cast<int>(std::floor(std::min(i0, i1) - hw - 1)));
@@ -219,10 +225,7 @@ PictureRaster render_picture(const Particles& p, const std::vector<SurfaceMesh>&
   const double span = s.d_hi_m - s.d_lo_m;
   for (std::size_t i : order) {
     const double d = 2 * p.radius[i];
-    const Rgb fill = viridis(span > 0 ? (d - s.d_lo_m) / span : 0.5);
-    const Rgb rim{fill.r * 0.55, fill.g * 0.55, fill.b * 0.55};
-    const double r_px = p.radius[i] / f.px_m;
-    draw_disc(pic.raster, f.i_of(pr[i].u), f.j_of(pr[i].v), r_px, fill, rim, std::max(1.0, 0.12 * r_px));
+    draw_granule(pic.raster, f, pr[i].u, pr[i].v, p.radius[i], span > 0 ? (d - s.d_lo_m) / span : 0.5);
   }
   pic.granules_drawn = static_cast<int>(order.size());
 

@@ -69,6 +69,9 @@ class Raster {
 // over the pixels is pi r_px^2 + pi/12 to within the sampling of the ramp. The outer rim_px pixels
 // blend from `fill` to `rim`.
 void draw_disc(Raster& r, double ci, double cj, double r_px, Rgb fill, Rgb rim, double rim_px);
+// A granule's disc as the pictures draw it: radius r_m (m) at (u, v) (m) in the frame's pixels, filled with
+// viridis(t), its outer 12 % (1 to 3 pixels) blending to a rim at 55 % of that colour.
+void draw_granule(Raster& r, const PixelFrame& f, double u, double v, double r_m, double t);
 // A line of width width_px (pixels) from (i0, j0) to (i1, j1) (continuous pixel positions), its edges
 // anti-aliased as the disc's.
 void draw_segment(Raster& r, double i0, double j0, double i1, double j1, Rgb c, double width_px);

@@ -1,12 +1,13 @@
 // Observer `section_picture`: granules_section.png at the end of a completed run, the picture a
 // newcomer opens: the granules cut by the vertical plane y = mean granule y, drawn as the circles of
-// the cut and coloured by granule diameter (mm).
+// the cut (anti-aliased discs, src/app/granule_picture.h) and coloured by granule diameter (mm, colour
+// bar over the cut granules' range), the section's extent plus 3 %.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <limits>
 
 #include "observer.h"
+#include "granule_picture.h"
 #include "plot.h"
 #include "run_context.h"
 #include "runner.h"
@@ -23,10 +24,9 @@ std::string section_picture(const Particles& p, double t_s, const std::string& p
   yc /= static_cast<double>(p.size());
   struct Cut { double x, z, rc, d; };
   std::vector<Cut> cuts;
-  double x0 = INFINITY, x1 = -INFINITY, z0 = INFINITY, z1 = -INFINITY, rmin = INFINITY;
+  double x0 = INFINITY, x1 = -INFINITY, z0 = INFINITY, z1 = -INFINITY;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double r = p.radius[i], dy = p.x[i].y - yc;
-    rmin = std::min(rmin, r);
     if (std::fabs(dy) >= r) continue;
     const double rc = std::sqrt(r * r - dy * dy);
     cuts.push_back({p.x[i].x, p.x[i].z, rc, 2 * r});
@@ -34,32 +34,28 @@ std::string section_picture(const Particles& p, double t_s, const std::string& p
     z0 = std::min(z0, p.x[i].z - r), z1 = std::max(z1, p.x[i].z + r);
   }
   if (cuts.empty() || !(x1 > x0) || !(z1 > z0)) return "";
-  // Cells: a quarter of the smallest radius, at most 400 across (about 3 pixels each)
-  const double cell = std::max(rmin / 4, std::max(x1 - x0, z1 - z0) / 400);
-  HeatMap map;
-  map.nx = std::max(1, static_cast<int>(std::ceil((x1 - x0) / cell)));
-  map.ny = std::max(1, static_cast<int>(std::ceil((z1 - z0) / cell)));
-  map.x_min = x0, map.x_max = x0 + map.nx * cell, map.y_min = z0, map.y_max = z0 + map.ny * cell;
-  map.values.assign(static_cast<std::size_t>(map.nx) * map.ny, std::numeric_limits<double>::quiet_NaN());
-  for (const Cut& c : cuts) {
-    const int i0 = std::max(0, static_cast<int>((c.x - c.rc - x0) / cell)), i1 = std::min(map.nx - 1, static_cast<int>((c.x + c.rc - x0) / cell));
-    const int j0 = std::max(0, static_cast<int>((c.z - c.rc - z0) / cell)), j1 = std::min(map.ny - 1, static_cast<int>((c.z + c.rc - z0) / cell));
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) {
-        const double cx = x0 + (i + 0.5) * cell - c.x, cz = z0 + (j + 0.5) * cell - c.z;
-        if (cx * cx + cz * cz <= c.rc * c.rc) map.values[static_cast<std::size_t>(j) * map.nx + i] = c.d * 1e3;
-      }
-  }
-  map.title = "granules cut by the plane y = " + fmt("%.4g", yc) + " m at t = " + fmt("%.4g", t_s) + " s (" +
-              std::to_string(p.size()) + " granules), coloured by diameter";
-  map.x_label = "x (m)";
-  map.y_label = "z (m)";
-  map.value_label = "granule diameter (mm)";
-  // Picture size follows the section's aspect (plus room for the title, labels and colour bar)
-  PlotOptions po;
-  po.width_px = 1200;
-  po.height_px = std::clamp(static_cast<int>(1000.0 * (z1 - z0) / (x1 - x0)) + 220, 360, 1400);
-  plot_heat_map(map, path, po);
+  // The cut circles as anti-aliased discs (granule_picture.h) on the section's extent plus 3 %, 1200
+  // pixels along its longer side, coloured by diameter over the cut granules' range
+  const double margin = 0.03 * std::max(x1 - x0, z1 - z0);
+  PictureSpec spec;
+  spec.axis = ViewAxis::side_y;
+  spec.width_px = 1200;
+  PictureRaster pic;
+  PixelFrame& f = pic.frame;
+  f.u0 = x0 - margin, f.v0 = z0 - margin;
+  f.px_m = (std::max(x1 - x0, z1 - z0) + 2 * margin) / spec.width_px;
+  f.w = std::max(1, static_cast<int>(std::lround((x1 - x0 + 2 * margin) / f.px_m)));
+  f.h = std::max(1, static_cast<int>(std::lround((z1 - z0 + 2 * margin) / f.px_m)));
+  pic.raster = Raster(f.w, f.h, {1, 1, 1});
+  spec.d_lo_m = INFINITY, spec.d_hi_m = -INFINITY;
+  for (const Cut& c : cuts) spec.d_lo_m = std::min(spec.d_lo_m, c.d), spec.d_hi_m = std::max(spec.d_hi_m, c.d);
+  for (const Cut& c : cuts)
+    draw_granule(pic.raster, f, c.x, c.z, c.rc, spec.d_hi_m > spec.d_lo_m ? (c.d - spec.d_lo_m) / (spec.d_hi_m - spec.d_lo_m) : 0.5);
+  PictureText text;
+  text.title = "granules cut by the plane y = " + fmt("%.4g", yc * 1e3) + " mm\nt = " + fmt("%.4g", t_s) + " s, " +
+               std::to_string(cuts.size()) + " of " + std::to_string(p.size()) + " granules cut";
+  text.u_label = "x (mm)", text.v_label = "z (mm)";
+  write_picture_png(pic, spec, text, path);
   return path;
 }
 
