@@ -121,12 +121,12 @@ observers:
     every_s: 0.05                  # and at every stage end: about 14 frames
     lo_m: [-0.058, -0.016, -0.006] # the shoe's path (x from -54 to 19 mm), its width, the die block to the shoe's top
     hi_m: [0.022, 0.016, 0.035]
-  - kind: granule_pictures         # section_side_y_NNNNNN.png: the granules of a 4 mm slice through the middle
-    prefix: section
+  - kind: granule_pictures         # section_side_y_NNNNNN.png: the granules of a 4 mm slice through the
+    prefix: section                # middle of the cavities near_1 and far_1 (y from -10 to -1.5 mm)
     views: [side_y]
     every_s: 0.05
-    lo_m: [-0.058, -0.002, -0.006]
-    hi_m: [0.022, 0.002, 0.035]
+    lo_m: [-0.058, -0.00775, -0.006]
+    hi_m: [0.022, -0.00375, 0.035]
 
 neighbour:
   skin_m: 0.0003                   # a flowing bed: a skin of 0.3 mm (0.4 r_min) rebuilds the lists less often
