@@ -13,6 +13,7 @@
 #include "granule_picture.h"
 #include "plot.h"
 #include "runner.h"
+#include "test_files.h"
 #include "test_run.h"
 
 using namespace tiledem;
@@ -156,7 +157,7 @@ TEST_CASE("a mesh wall's outline is drawn where the wall is, at its pose, withou
 
 namespace {
 
-std::string box_case(const std::string& observer) {
+std::string box_case(const std::string& observer, const std::string& output = "output: {dir: unused}\n") {
   return R"(materials:
   - {name: granule, density_kg_m3: 1650}
   - {name: steel}
@@ -172,10 +173,9 @@ walls:
 stages:
   - {name: fill, kind: fill, sources: [feed], max_duration_s: 0.03}
   - {name: settle, kind: settle, duration_s: 0.02}
-output: {dir: unused}
 time_step: {safety: 0.1}
 domain: {lo_m: [-0.001, -0.001, -0.001], hi_m: [0.007, 0.007, 0.013]}
-)" + observer;
+)" + output + observer;
 }
 
 }  // namespace
@@ -232,4 +232,39 @@ TEST_CASE("granule_pictures: a run writes the plan and side series, framed pixel
   const double px = 0.0132 / 300;
   CHECK(be32(16) == static_cast<int>(std::lround(0.0072 / px)) + 90 + 190);
   CHECK(be32(20) == 300 + 84 + 64);
+}
+
+TEST_CASE("granule_pictures: a run stopped at a checkpoint and restarted draws the same series", "[pictures][restart]") {
+  if (!gnuplot_available()) {
+    WARN("gnuplot is not installed: the pictures are not drawn");
+    return;
+  }
+  test::OneThread one;
+  const CaseConfig cfg = load_case_from_string(
+      box_case("observers:\n  - {kind: granule_pictures, every_s: 0.02, width_px: 200, views: [plan]}\n",
+               "output: {dir: unused, checkpoint_every_s: 0.01}\n"),
+      "box.yaml", TILEDEM_SOURCE_DIR);
+  const fs::path a = fs::path(TILEDEM_BINARY_DIR) / "test_out" / "granule_pictures_whole";
+  const fs::path b = fs::path(TILEDEM_BINARY_DIR) / "test_out" / "granule_pictures_restarted";
+  fs::remove_all(a), fs::remove_all(b);
+  std::ostringstream log;
+  REQUIRE(Runner(cfg, test::quiet_run_options(a, log, true)).run().status == RunStatus::completed);
+  RunOptions stop = test::quiet_run_options(b, log, true);
+  stop.stop_after_checkpoints = 3;  // t = 0.03 s: after the frame at 0.02 s, before the one at 0.04 s
+  REQUIRE(Runner(cfg, stop).run().status == RunStatus::stopped);
+  // A frame that the stopped run wrote after its checkpoint would be written again: plant a stale one
+  std::ofstream(b / "granules_plan_000099.png") << "stale";
+  RunOptions again = test::quiet_run_options(b, log, true);
+  again.restart = true;
+  REQUIRE(Runner(cfg, again).run().status == RunStatus::completed);
+  INFO(log.str());
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(a))
+    if (file_name_matches(e.path().filename().string(), "granules_plan_######.png")) names.push_back(e.path().filename().string());
+  CHECK(names.size() >= 4);
+  for (const std::string& n : names) {
+    INFO(n);
+    CHECK(test::slurp(a / n) == test::slurp(b / n));
+  }
+  CHECK_FALSE(fs::exists(b / "granules_plan_000099.png"));
 }
