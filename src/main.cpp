@@ -197,7 +197,7 @@ int main(int argc, char** argv) {
   run->add_option("--threads", threads, "OpenMP threads (default: all cores or OMP_NUM_THREADS)")->check(positive_number());
   run->add_flag("--restart", restart, "continue from <out>/checkpoint.state, bit-identical to an uninterrupted run");
   run->add_option("--sdf-cache", sdf_cache, "distance-field cache folder (default: $XDG_CACHE_HOME/tiledem/sdf)");
-  run->add_flag("--no-plots", no_plots, "skip the PNG plots and the section picture at the end");
+  run->add_flag("--no-plots", no_plots, "skip the PNG plots and pictures (the section picture at the end, granule_pictures series)");
   std::string max_memory;
   run->add_option("--max-memory", max_memory,
                   "memory the run may take, e.g. 16G, 512M (default: what the machine has available); a case "
