@@ -16,6 +16,7 @@
 
 #include "compare.h"
 #include "bench.h"
+#include "lammps_data.h"
 #include "calibrate.h"
 #include "distance_field.h"
 #include "fit.h"
@@ -129,49 +130,56 @@ int cmd_mesh_sdf(const std::string& file, double voxel, double band, const std::
   }
 }
 
-int cmd_bench(std::int64_t granules, std::int64_t steps, bool rolling, const std::vector<int>& threads, int repeats) {
+int cmd_bench(std::int64_t granules, std::int64_t steps, bool rolling, const std::vector<int>& threads, int repeats,
+              bool pour, const std::string& data_file, const std::string& write_data, bool granules_given) {
   BenchOptions o;
-  o.granules = granules;
+  o.granules = pour && !granules_given ? 20000 : granules;
   o.steps = steps;
   o.rolling = rolling;
   o.repeats = repeats;
+  o.pour = pour;
+  o.data_file = data_file;
+  o.write_data = write_data;
   if (!threads.empty()) o.threads = threads;
   for (int t : o.threads)
     if (t < 1) {
       std::cerr << "tiledem: error: --threads: thread counts must be >= 1\n";
       return 2;
     }
-  BenchReport r = run_bench(o);
+  if (pour && !data_file.empty()) {
+    std::cerr << "tiledem: error: --pour and --data exclude each other\n";
+    return 2;
+  }
+  BenchReport r;
+  try {
+    r = run_bench(o);
+  } catch (const DataFileError& e) {
+    std::cerr << "tiledem: error: " << e.what() << "\n";
+    return 2;
+  } catch (const ConfigError& e) {
+    std::cerr << "tiledem: error: " << e.what() << "\n";
+    return 2;
+  }
 
   // The bed, then one row per thread count
-  std::printf("\nbed: %lld granules, %.2f contacts per granule, packing fraction %.3f, %.0f bytes per granule%s\n",
-              static_cast<long long>(r.granules), r.contacts_per_granule, r.packing_fraction, r.bytes_per_granule,
-              r.settle_seconds > 0 ? "" : " (bed from the cache)");
-  if (r.settle_seconds > 0) std::printf("bed built in %.1f s\n", r.settle_seconds);
-  // LAMMPS GRANULAR reference on the same 50544-granule bed: 5.6e6 particle-steps/s on 1 core, 1.0e7 on 2
-  const bool reference_bed = r.granules == 50544 && !rolling;
-  std::printf("\n%-8s %22s %9s %22s %8s\n", "threads", "particle-steps/s", "speed-up", "LAMMPS reference", "ratio");
+  std::printf("\n%s: %lld granules, %.2f contacts per granule at the start, %.2f after the first repetition, %.0f bytes per granule",
+              r.source.c_str(), static_cast<long long>(r.granules), r.contacts_per_granule, r.contacts_per_granule_end,
+              r.bytes_per_granule);
+  if (r.packing_fraction > 0) std::printf(", packing fraction %.3f", r.packing_fraction);
+  std::printf("%s\n", r.settle_seconds > 1 ? "" : " (from the cache or the file)");
+  if (r.settle_seconds > 1) std::printf("bed built in %.1f s\n", r.settle_seconds);
+  std::printf("\n%-8s %22s %9s %16s %16s\n", "threads", "particle-steps/s", "speed-up", "neighbour share", "builds/1000 st");
   // Speed-up against 1 thread (or the smallest count timed)
   double base = 0;
   int base_threads = 0;
   for (const BenchResult& b : r.results)
     if (base_threads == 0 || b.threads < base_threads) base = b.particle_steps_per_s, base_threads = b.threads;
-  for (const BenchResult& b : r.results) {
-    double ref = 0;
-    if (reference_bed && b.threads == 1) ref = 5.6e6;
-    if (reference_bed && b.threads == 2) ref = 1.0e7;
-    char refs[32] = "-", ratio[32] = "-";
-    if (ref > 0) {
-      std::snprintf(refs, sizeof refs, "%.3g", ref);
-      std::snprintf(ratio, sizeof ratio, "%.2f", b.particle_steps_per_s / ref);
-    }
-    std::printf("%-8d %22.4g %9.2f %22s %8s\n", b.threads, b.particle_steps_per_s,
-                base > 0 ? b.particle_steps_per_s / base : 0.0, refs, ratio);
-  }
-  if (!reference_bed)
-    std::printf("(the LAMMPS reference is for the default 50544-granule bed without rolling resistance)\n");
+  for (const BenchResult& b : r.results)
+    std::printf("%-8d %22.4g %9.2f %15.1f%% %16.1f\n", b.threads, b.particle_steps_per_s,
+                base > 0 ? b.particle_steps_per_s / base : 0.0, 100 * b.neighbour_share, b.builds_per_1000_steps);
   std::printf("median of %d repetitions of %lld steps (thread counts taken in turn); speed-up against %d thread%s\n", o.repeats,
               static_cast<long long>(o.steps), base_threads, base_threads == 1 ? "" : "s");
+  std::printf("LAMMPS on the same granules, timed in the same run: tools/bench/lammps_side_by_side.sh\n");
   // The engine is deterministic: every repetition, at any thread count, must end in the same state
   std::printf("final state fingerprint %016llx: %s\n", static_cast<unsigned long long>(r.fingerprint),
               r.deterministic ? "the same after every repetition and thread count"
@@ -362,7 +370,15 @@ Exit status: 0 every tolerance met (or none given), 1 a tolerance exceeded, 2 ba
   bool rolling = false;
   std::vector<int> bench_threads;
   int repeats = 3;
-  bench->add_option("--granules", granules, "bed size (default 50544, the LAMMPS reference bed)")->check(positive_number());
+  bool pour = false;
+  std::string bench_data, bench_write_data;
+  CLI::Option* granules_opt =
+      bench->add_option("--granules", granules, "bed size (default 50544, the LAMMPS reference bed; --pour: 20000)")->check(positive_number());
+  bench->add_flag("--pour", pour,
+                  "time a pour instead: a column of granules (solid fraction 0.15, falling at 1 m/s) landing in the 40 x 40 mm box");
+  bench->add_option("--data", bench_data,
+                    "time the granules of a LAMMPS data file (atom_style sphere, units si; walls: the box sides and floor)");
+  bench->add_option("--write-data", bench_write_data, "write the bed (or the pour's start) as a LAMMPS data file first");
   bench->add_option("--steps", steps, "timed steps per repetition (default 2000)")->check(positive_number());
   bench->add_flag("--rolling", rolling, "EPSD rolling resistance on (mu_r = 0.1)");
   bench->add_option("--threads", bench_threads, "thread counts to time, e.g. 1,2 (default 1,2)")->delimiter(',');
@@ -371,7 +387,10 @@ Exit status: 0 every tolerance met (or none given), 1 a tolerance exceeded, 2 ba
   bench->footer(R"(Examples:
   tiledem bench                                    the 50544-granule LAMMPS reference bed, 1 and 2 threads
   tiledem bench --rolling                          the same with EPSD rolling resistance
-  tiledem bench --granules 200000 --steps 1000 --threads 1,2,4)");
+  tiledem bench --granules 200000 --steps 1000 --threads 1,2,4
+  tiledem bench --pour --steps 5000 --threads 1         the pour (20000 granules), neighbour-list share of the loop
+  tiledem bench --pour --write-data pour.data           the pour's start as a LAMMPS data file
+  tiledem bench --data pour.data --threads 1            the same granules read back (tools/bench/lammps_side_by_side.sh))");
 
   // protocol sweep: the stiffness sweep of the compression case (paper section 5.1.1)
   CLI::App* protocol = app.add_subcommand("protocol", "the stiffness sweep of the compression test: tiledem sweep plus the E(k) fit");
@@ -442,7 +461,9 @@ stiffness_sweep.csv, E_k.png, Z_k.png, stiffness_sweep.json in --out (docs/compr
     if (*compare) return run_compare_command(cmp, std::cout, std::cerr);
     if (*check) return cmd_mesh_check(mesh_file, shell, scale);
     if (*sdf) return cmd_mesh_sdf(mesh_file, voxel, band, cache_dir, shell, thickness, scale);
-    if (*bench) return cmd_bench(granules, steps, rolling, bench_threads, repeats);
+    if (*bench)
+      return cmd_bench(granules, steps, rolling, bench_threads, repeats, pour, bench_data, bench_write_data,
+                       granules_opt->count() > 0);
     if (*sweep) return run_stiffness_sweep(sweep_opt, std::cout);
     if (*schema) {
       std::cout << schema_markdown();
