@@ -168,15 +168,17 @@ int cmd_bench(std::int64_t granules, std::int64_t steps, bool rolling, const std
   if (r.packing_fraction > 0) std::printf(", packing fraction %.3f", r.packing_fraction);
   std::printf("%s\n", r.settle_seconds > 1 ? "" : " (from the cache or the file)");
   if (r.settle_seconds > 1) std::printf("bed built in %.1f s\n", r.settle_seconds);
-  std::printf("\n%-8s %22s %9s %16s %16s\n", "threads", "particle-steps/s", "speed-up", "neighbour share", "builds/1000 st");
+  std::printf("\n%-8s %18s %9s %16s %16s %18s\n", "threads", "particle-steps/s", "speed-up", "neighbour share", "builds/1000 st",
+              "per CPU second");
   // Speed-up against 1 thread (or the smallest count timed)
   double base = 0;
   int base_threads = 0;
   for (const BenchResult& b : r.results)
     if (base_threads == 0 || b.threads < base_threads) base = b.particle_steps_per_s, base_threads = b.threads;
   for (const BenchResult& b : r.results)
-    std::printf("%-8d %22.4g %9.2f %15.1f%% %16.1f\n", b.threads, b.particle_steps_per_s,
-                base > 0 ? b.particle_steps_per_s / base : 0.0, 100 * b.neighbour_share, b.builds_per_1000_steps);
+    std::printf("%-8d %18.4g %9.2f %15.1f%% %16.1f %18.4g\n", b.threads, b.particle_steps_per_s,
+                base > 0 ? b.particle_steps_per_s / base : 0.0, 100 * b.neighbour_share, b.builds_per_1000_steps,
+                b.cpu_particle_steps_per_s);
   std::printf("median of %d repetitions of %lld steps (thread counts taken in turn); speed-up against %d thread%s\n", o.repeats,
               static_cast<long long>(o.steps), base_threads, base_threads == 1 ? "" : "s");
   std::printf("LAMMPS on the same granules, timed in the same run: tools/bench/lammps_side_by_side.sh\n");

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -166,13 +167,18 @@ Engine engine_from_data(const std::string& path, bool rolling, bool verbose) {
   return eng;
 }
 
-// The engine's granules as a LAMMPS data file: the box is the walls' (x, y, floor) up to the top of
-// the domain; ids 1..N in the engine's order.
+// The engine's granules as a LAMMPS data file: the box is the walls' (x, y, floor) up to 1 cm above
+// the highest granule; ids 1..N in the engine's order.
 void write_data_file(const Engine& eng, const std::string& path, const std::string& what) {
   LammpsData d;
   const Particles& p = eng.particles();
   d.lo = {eng.settings().domain_lo.x + 0.01, eng.settings().domain_lo.y + 0.01, eng.settings().domain_lo.z + 0.01};
-  d.hi = {eng.settings().domain_hi.x - 0.01, eng.settings().domain_hi.y - 0.01, eng.settings().domain_hi.z};
+  // The top: 1 cm above the highest granule (within the domain): a box no taller than the granules
+  // need, so that LAMMPS's bins (which fill the box) cost what the granules need
+  double ztop = d.lo.z;
+  for (const Vec3& x : p.x) ztop = std::max(ztop, x.z);
+  d.hi = {eng.settings().domain_hi.x - 0.01, eng.settings().domain_hi.y - 0.01,
+          std::min(eng.settings().domain_hi.z, ztop + 0.01)};
   d.has_velocities = true;
   for (std::size_t i = 0; i < p.size(); ++i) {
     DataAtom a;
@@ -303,7 +309,7 @@ BenchReport run_bench(const BenchOptions& opt) {
   // load then hits every thread count alike, and the speed-up is a ratio of like with like.
   rep.results.resize(opt.threads.size());
   for (std::size_t k = 0; k < opt.threads.size(); ++k) rep.results[k].threads = opt.threads[k];
-  std::vector<std::vector<double>> shares(rep.results.size());
+  std::vector<std::vector<double>> shares(rep.results.size()), cpu_rates(rep.results.size());
   for (int r = 0; r < opt.repeats; ++r)
     for (BenchResult& br : rep.results) {
       omp_set_num_threads(br.threads);
@@ -313,8 +319,11 @@ BenchReport run_bench(const BenchOptions& opt) {
       const EngineTimers tm0 = eng.timers();
       const int builds0 = eng.neighbours().builds;
       double t0 = omp_get_wtime();
+      const std::clock_t c0 = std::clock();
       eng.run(opt.steps);
       double el = omp_get_wtime() - t0;
+      const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
+      cpu_rates[&br - rep.results.data()].push_back(cpu > 0 ? (double)eng.particles().size() * opt.steps / cpu : 0.0);
       const EngineTimers& tm = eng.timers();
       const double loop = (tm.integrate - tm0.integrate) + (tm.neighbour - tm0.neighbour) + (tm.pair - tm0.pair) +
                           (tm.wall - tm0.wall);
@@ -331,6 +340,7 @@ BenchReport run_bench(const BenchOptions& opt) {
   for (BenchResult& br : rep.results) {
     br.particle_steps_per_s = median(br.samples);
     br.neighbour_share = median(shares[&br - rep.results.data()]);
+    br.cpu_particle_steps_per_s = median(cpu_rates[&br - rep.results.data()]);
     if (opt.verbose)
       std::fprintf(stderr, "bench: %d thread(s): %.3g particle-steps/s (median of %d, range %.3g-%.3g), neighbour list %.1f %% of the loop, %.1f builds per 1000 steps\n", br.threads,
                    br.particle_steps_per_s, opt.repeats, *std::min_element(br.samples.begin(), br.samples.end()),

@@ -29,7 +29,10 @@ struct BenchOptions {
 
 struct BenchResult {
   int threads = 0;
-  double particle_steps_per_s = 0;     // median
+  double particle_steps_per_s = 0;     // median (wall-clock)
+  // The same per second of the process's CPU time (all threads), median: on a shared machine the
+  // wall clock also counts the time other jobs held the CPU
+  double cpu_particle_steps_per_s = 0;
   std::vector<double> samples;         // every repetition
   // Share of the timed loop spent in the neighbour section (displacement check, list rebuild, sort,
   // wall candidates), from the engine's timers: median over the repetitions, and builds per 1000 steps.
