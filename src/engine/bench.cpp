@@ -282,6 +282,7 @@ BenchReport run_bench(const BenchOptions& opt) {
     return o.str();
   }();
   rep.granules = (std::int64_t)eng.particles().size();
+  rep.kinetic_energy_start = eng.kinetic_energy();
 
   // Bed description: contacts per granule and solid fraction of the interior
   eng.run(1);
@@ -330,7 +331,11 @@ BenchReport run_bench(const BenchOptions& opt) {
       shares[&br - rep.results.data()].push_back(loop > 0 ? (tm.neighbour - tm0.neighbour) / loop : 0.0);
       br.builds_per_1000_steps = 1000.0 * (eng.neighbours().builds - builds0) / (double)opt.steps;
       br.samples.push_back((double)eng.particles().size() * opt.steps / el);
-      if (r == 0 && &br == &rep.results.front()) rep.contacts_per_granule_end = eng.mean_coordination();
+      if (r == 0 && &br == &rep.results.front()) {
+        rep.contacts_per_granule_end = eng.mean_coordination();
+        rep.kinetic_energy_end = eng.kinetic_energy();
+        rep.granules_end = (std::int64_t)eng.particles().size();
+      }
       std::ostringstream o;
       eng.save(o);
       const std::uint64_t fp = binary::fnv1a64(o.str());

@@ -45,6 +45,9 @@ struct BenchReport {
   std::string source;                  // "settled bed", "pour" or the data file
   double contacts_per_granule = 0;     // touching partners (granules) per granule, mean, at the start
   double contacts_per_granule_end = 0; // the same after the first repetition's timed steps
+  double kinetic_energy_start = 0;     // J, of the timed start (before the warm-up)
+  double kinetic_energy_end = 0;       // J, after the first repetition's timed steps
+  std::int64_t granules_end = 0;       // granules left after the first repetition (the domain removes leavers)
   double packing_fraction = 0;         // of the bed below 0.8 of its height, away from walls (settled bed only)
   double bytes_per_granule = 0;        // engine arrays (capacity) per granule
   double settle_seconds = 0;           // time to build or load the bed, s

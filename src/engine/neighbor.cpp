@@ -134,13 +134,17 @@ void NeighbourList::find_pairs(const Particles& p, double extra, std::vector<std
     lev_rmax[l] = std::max(lev_rmax[l], p.radius[i]);
     ++lev_count[l];
   }
-  // One grid per level; cell edge covers any pair with a granule of that level
+  // One grid per level; cell edge covers any pair with a granule of that level. Each level keeps its
+  // granules' positions and radii in cell order (`pr`), so that the candidate loop reads them in
+  // sequence instead of gathering them from the granule arrays.
+  struct PosR { double x, y, z, r; };
   std::vector<Grid> grid(nlev);
   std::vector<std::vector<std::int32_t>> start(nlev), items(nlev);
+  std::vector<std::vector<PosR>> pr(nlev);
   std::vector<std::int32_t> cell_of(n);
   for (int l = 0; l < nlev; ++l) {
     if (lev_count[l] == 0) continue;
-    grid[l].setup(b, 2 * lev_rmax[l] + extra, 2 * lev_count[l] + 64);
+    grid[l].setup(b, 2 * lev_rmax[l] + extra, 4 * lev_count[l] + 64);
     std::size_t nc = grid[l].cells();
     start[l].assign(nc + 1, 0);
     for (std::size_t i = 0; i < n; ++i) {
@@ -152,12 +156,23 @@ void NeighbourList::find_pairs(const Particles& p, double extra, std::vector<std
     }
     for (std::size_t c = 0; c < nc; ++c) start[l][c + 1] += start[l][c];
     items[l].resize(lev_count[l]);
+    pr[l].resize(lev_count[l]);
     std::vector<std::int32_t> pos(start[l].begin(), start[l].end() - 1);
     for (std::size_t i = 0; i < n; ++i)
-      if (level[i] == l) items[l][pos[cell_of[i]]++] = (std::int32_t)i;
+      if (level[i] == l) {
+        const std::int32_t k = pos[cell_of[i]]++;
+        items[l][k] = (std::int32_t)i;
+        pr[l][k] = {p.x[i].x, p.x[i].y, p.x[i].z, p.radius[i]};
+      }
   }
 
-  // Candidate pairs (a < b), gathered per thread, then put in CSR order
+  // Candidate pairs (a < b), gathered per thread, then put in CSR order. Within a granule's own level
+  // each pair of cells is searched once: the granule's own cell (partners j > i) and the 13 cells of
+  // the half stencil (offsets after (0, 0, 0) in lexicographic order); coarser levels are searched over
+  // all 27 cells (a pair of two levels is found from the finer one only). The pairs found are the same
+  // as with the full stencil on every level, so the list is the same.
+  static const int half[13][3] = {{0, 0, 1},  {0, 1, -1}, {0, 1, 0},  {0, 1, 1},  {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
+                                  {1, 0, -1}, {1, 0, 0},  {1, 0, 1},  {1, 1, -1}, {1, 1, 0},   {1, 1, 1}};
   int nt = omp_get_max_threads();
   std::vector<std::vector<std::uint64_t>> found(nt);
 #pragma omp parallel if (n >= 1024)
@@ -167,25 +182,38 @@ void NeighbourList::find_pairs(const Particles& p, double extra, std::vector<std
     for (std::int64_t i = 0; i < (std::int64_t)n; ++i) {
       const Vec3 xi = p.x[i];
       const double ri = p.radius[i];
+      auto scan = [&](int l, std::size_t cell, bool after_i) {
+        const std::int32_t k1 = start[l][cell + 1];
+        const PosR* q = pr[l].data();
+        const std::int32_t* it = items[l].data();
+        for (std::int32_t k = start[l][cell]; k < k1; ++k) {
+          if (after_i && it[k] <= i) continue;
+          const double dx = xi.x - q[k].x, dy = xi.y - q[k].y, dz = xi.z - q[k].z;
+          const double cut = ri + q[k].r + extra;
+          if (dx * dx + dy * dy + dz * dz < cut * cut) {
+            const std::int64_t j = it[k];
+            std::uint64_t a = std::min<std::int64_t>(i, j), bb = std::max<std::int64_t>(i, j);
+            out.push_back((a << 32) | bb);
+          }
+        }
+      };
       for (int l = level[i]; l < nlev; ++l) {
         if (lev_count[l] == 0) continue;
         const Grid& g = grid[l];
         int c[3] = {g.coord(xi, 0), g.coord(xi, 1), g.coord(xi, 2)};
+        if (l == level[i]) {
+          scan(l, ((std::size_t)c[0] * g.n[1] + c[1]) * g.n[2] + c[2], true);
+          for (const auto& o : half) {
+            const int cx = c[0] + o[0], cy = c[1] + o[1], cz = c[2] + o[2];
+            if (cx >= g.n[0] || cy < 0 || cy >= g.n[1] || cz < 0 || cz >= g.n[2]) continue;
+            scan(l, ((std::size_t)cx * g.n[1] + cy) * g.n[2] + cz, false);
+          }
+          continue;
+        }
         for (int cx = std::max(0, c[0] - 1); cx <= std::min(g.n[0] - 1, c[0] + 1); ++cx)
           for (int cy = std::max(0, c[1] - 1); cy <= std::min(g.n[1] - 1, c[1] + 1); ++cy)
-            for (int cz = std::max(0, c[2] - 1); cz <= std::min(g.n[2] - 1, c[2] + 1); ++cz) {
-              std::size_t cell = ((std::size_t)cx * g.n[1] + cy) * g.n[2] + cz;
-              for (std::int32_t k = start[l][cell]; k < start[l][cell + 1]; ++k) {
-                std::int32_t j = items[l][k];
-                if (l == level[i] && j <= i) continue;
-                Vec3 d = xi - p.x[j];
-                double cut = ri + p.radius[j] + extra;
-                if (norm2(d) < cut * cut) {
-                  std::uint64_t a = std::min<std::int64_t>(i, j), bb = std::max<std::int64_t>(i, j);
-                  out.push_back((a << 32) | bb);
-                }
-              }
-            }
+            for (int cz = std::max(0, c[2] - 1); cz <= std::min(g.n[2] - 1, c[2] + 1); ++cz)
+              scan(l, ((std::size_t)cx * g.n[1] + cy) * g.n[2] + cz, false);
       }
     }
   }
