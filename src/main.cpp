@@ -367,7 +367,8 @@ Exit status: 0 every tolerance met (or none given), 1 a tolerance exceeded, 2 ba
   for (CLI::App* a : {mesh, check, sdf}) a->footer(mesh_examples);
 
   // bench
-  CLI::App* bench = app.add_subcommand("bench", "time the engine on a settled bed (default: the 50544-granule LAMMPS bed)");
+  CLI::App* bench = app.add_subcommand(
+      "bench", "time the engine on a settled bed (default: the 50544-granule LAMMPS bed), a pour, or a LAMMPS data file");
   std::int64_t granules = 50544, steps = 2000;
   bool rolling = false;
   std::vector<int> bench_threads;

@@ -279,19 +279,33 @@ void Engine::update_wall_candidates() {
   const double range = s_.skin + model_.range();
   const int nw = (int)walls_.size();
   wall_row_.assign(n + 1, 0);
+  // Up to 64 walls: one query per granule and wall, the hits kept as a bit mask (a mesh wall's query
+  // is a distance-field lookup, the dearest part of a list build in a die); more walls: two passes,
+  // one to count and one to fill.
+  std::vector<std::uint64_t> hits(nw <= 64 ? n : 0);
 #pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
   for (std::int64_t i = 0; i < n; ++i) {
     SurfacePoint sp;
     int c = 0;
-    for (int w = 0; w < nw; ++w) c += walls_[w]->query(p_.x[i], p_.radius[i], range, sp) ? 1 : 0;
+    std::uint64_t h = 0;
+    for (int w = 0; w < nw; ++w)
+      if (walls_[w]->query(p_.x[i], p_.radius[i], range, sp)) {
+        ++c;
+        if (nw <= 64) h |= std::uint64_t(1) << w;
+      }
     wall_row_[i + 1] = c;
+    if (nw <= 64) hits[i] = h;
   }
   for (std::int64_t i = 0; i < n; ++i) wall_row_[i + 1] += wall_row_[i];
   wall_cand_.resize(wall_row_[n]);
 #pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
   for (std::int64_t i = 0; i < n; ++i) {
-    SurfacePoint sp;
     std::int32_t k = wall_row_[i];
+    if (nw <= 64) {
+      for (std::uint64_t h = hits[i]; h; h &= h - 1) wall_cand_[k++] = __builtin_ctzll(h);
+      continue;
+    }
+    SurfacePoint sp;
     for (int w = 0; w < nw; ++w)
       if (walls_[w]->query(p_.x[i], p_.radius[i], range, sp)) wall_cand_[k++] = w;
   }
