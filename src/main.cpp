@@ -162,7 +162,7 @@ int cmd_bench(std::int64_t granules, std::int64_t steps, bool rolling, const std
   }
 
   // The bed, then one row per thread count
-  std::printf("\n%s: %lld granules, %.2f contacts per granule at the start, %.2f after the first repetition, %.0f bytes per granule",
+  std::printf("\n%s: %lld granules, %.3f contacts per granule at the start, %.3f after the first repetition, %.0f bytes per granule",
               r.source.c_str(), static_cast<long long>(r.granules), r.contacts_per_granule, r.contacts_per_granule_end,
               r.bytes_per_granule);
   if (r.packing_fraction > 0) std::printf(", packing fraction %.3f", r.packing_fraction);

@@ -26,7 +26,7 @@ grep -Eq "^final state fingerprint [0-9a-f]{16}: the same after every repetition
 # The pour, written as a data file, then timed from it
 "$tiledem" bench --pour --granules 300 --steps 100 --threads 1 --repeats 1 --write-data "$tmp/pour.data" > "$tmp/pour.txt" 2>&1 ||
   { cat "$tmp/pour.txt"; fail "bench --pour failed"; }
-grep -Eq "^pour: 300 granules, 0.00 contacts per granule at the start" "$tmp/pour.txt" || { cat "$tmp/pour.txt"; fail "no pour line"; }
+grep -Eq "^pour: 300 granules, 0.000 contacts per granule at the start" "$tmp/pour.txt" || { cat "$tmp/pour.txt"; fail "no pour line"; }
 grep -q "^Atoms # sphere" "$tmp/pour.data" || fail "no Atoms section in the data file"
 "$tiledem" bench --data "$tmp/pour.data" --steps 100 --threads 1 --repeats 1 > "$tmp/data.txt" 2>&1 ||
   { cat "$tmp/data.txt"; fail "bench --data failed"; }
