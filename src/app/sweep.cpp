@@ -182,6 +182,29 @@ std::string csv_field(const std::string& s) {
 
 }  // namespace
 
+std::vector<std::string> identical_runs_warnings(const std::vector<SweepAxis>& axes, const std::vector<SweepRun>& runs) {
+  std::vector<std::string> out;
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    bool found = false;
+    for (std::size_t i = 0; i < runs.size() && !found; ++i)
+      for (std::size_t j = i + 1; j < runs.size() && !found; ++j) {
+        const SweepRun &x = runs[i], &y = runs[j];
+        if (x.status != "completed" || y.status != "completed" || x.metrics.empty() || x.metrics != y.metrics) continue;
+        if (x.values.size() != axes.size() || y.values.size() != axes.size()) continue;
+        bool only_this = x.values[a] != y.values[a];
+        for (std::size_t b = 0; b < axes.size() && only_this; ++b)
+          if (b != a && x.values[b] != y.values[b]) only_this = false;
+        if (!only_this) continue;
+        found = true;
+        out.push_back("`" + axes[a].key + "` changed nothing: runs " + x.folder + " and " + y.folder +
+                      " differ only in it and wrote the same " + std::to_string(x.metrics.size()) +
+                      " metrics, bit for bit (does the case use it? e.g. the top-level `seed` is not used by a "
+                      "source that sets its own `seed`)");
+      }
+  }
+  return out;
+}
+
 std::string sweep_csv(const std::vector<SweepAxis>& axes, const std::vector<SweepRun>& runs) {
   std::set<std::string> keys;
   for (const SweepRun& r : runs)
@@ -470,6 +493,7 @@ int run_sweep_command(const SweepOptions& opt, std::ostream& log) {
   if (failed) log << ", " << failed << " failed";
   if (unfinished) log << ", " << unfinished << " not finished (run the sweep again to continue them)";
   log << "; results in " << csv << "\n";
+  for (const std::string& w : identical_runs_warnings(axes, runs)) log << "tiledem: warning: " << w << "\n";
   if (jobs_rc == 130) return 130;
   if (failed) return 3;
   if (unfinished) return 130;

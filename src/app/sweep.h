@@ -72,6 +72,12 @@ std::string error_from_log(const std::string& dir);
 // quoted (RFC 4180).
 std::string sweep_csv(const std::vector<SweepAxis>& axes, const std::vector<SweepRun>& runs);
 
+// Warnings for axes whose value changed nothing: two completed runs that differ in the value of one
+// axis only and wrote exactly the same metrics (every one, bit for bit). Such a key has no effect in
+// this case (e.g. the top-level `seed` when every source sets its own `seed`), so its "replicates"
+// are copies and a scatter over them is zero. One line per axis, naming the key and the two runs.
+std::vector<std::string> identical_runs_warnings(const std::vector<SweepAxis>& axes, const std::vector<SweepRun>& runs);
+
 struct SweepOptions {
   std::string case_path;
   std::vector<std::string> sets;  // the --set arguments, each key.path=v1,v2,...

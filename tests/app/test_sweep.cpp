@@ -95,3 +95,31 @@ TEST_CASE("sweep.csv: one row per run, the union of the metrics, quoted fields",
         "k400,400,\"[0,0,1]\",completed,,4.5e+07,,,5.5\n"
         "k800,800,\"[0,0,1]\",failed,\"blew up, \"\"badly\"\"\",,,2.5,6\n");
 }
+
+TEST_CASE("a sweep axis whose values changed nothing is reported, naming the key and the runs", "[sweep]") {
+  std::vector<SweepAxis> axes = {parse_sweep_axis("pairs.0.kn_N_m=400,800"), parse_sweep_axis("seed=1,2")};
+  auto run = [](std::string folder, std::string k, std::string seed, std::map<std::string, double> m) {
+    SweepRun r;
+    r.folder = folder;
+    r.values = {k, seed};
+    r.status = "completed";
+    r.metrics = m;
+    return r;
+  };
+  // The seed changes nothing (a case whose source sets its own seed); the stiffness changes E
+  std::vector<SweepRun> runs = {run("a", "400", "1", {{"E_Pa", 1.0}, {"z", 4.0}}),
+                                run("b", "400", "2", {{"E_Pa", 1.0}, {"z", 4.0}}),
+                                run("c", "800", "1", {{"E_Pa", 2.0}, {"z", 4.0}}),
+                                run("d", "800", "2", {{"E_Pa", 2.0}, {"z", 4.0}})};
+  auto w = identical_runs_warnings(axes, runs);
+  REQUIRE(w.size() == 1);
+  CHECK_THAT(w[0], Catch::StartsWith("`seed` changed nothing: runs a and b"));
+  // A seed that changes the last digit of one metric is a real replicate
+  runs[1].metrics["z"] = std::nextafter(4.0, 5.0);
+  runs[3].metrics["E_Pa"] = 2.0000001;
+  CHECK(identical_runs_warnings(axes, runs).empty());
+  // A failed run is not compared
+  runs[1].metrics["z"] = 4.0;
+  runs[1].status = "failed";
+  CHECK(identical_runs_warnings(axes, runs).empty());
+}
