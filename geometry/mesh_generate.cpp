@@ -454,6 +454,16 @@ std::vector<GeneratedAsset> standard_assets(int segments) {
   add("small_die.stl", box_cavity(small_die), false, "small press die: 30 x 20 mm pocket, 8 mm deep, in a 120 x 110 mm block");
   add("multi_cavity_die.stl", multi_cavity_die(), false,
       "press die with 2 x 2 pockets of 13.5 x 8.5 mm, 8 mm deep, 3 mm webs, in a 120 x 110 mm block");
+  // The die of cases/press/tile_fill.yaml: the 30 x 60 cm tile pocket (x 0.60 m, y 0.30 m), 20 mm deep (the
+  // fill depth of a 10 mm green tile, about twice its thickness), in a block whose table reaches 0.37 m
+  // beyond the pocket on the -y side, where feed_shoe.stl waits with its charge, 60 mm on the +y side,
+  // where the shoe's front wall goes at the end of its stroke, and 40 mm in x
+  MultiCavityDieParams tile_die;
+  tile_die.pockets = {{-0.30, 0.30, -0.15, 0.15, 0.020}};
+  tile_die.x_lo_m = -0.34, tile_die.x_hi_m = 0.34, tile_die.y_lo_m = -0.52, tile_die.y_hi_m = 0.21;
+  tile_die.base_m = 0.005;
+  add("tile_die.stl", multi_cavity_die(tile_die), false,
+      "tile press die: 0.60 x 0.30 m pocket, 20 mm deep, in a 0.68 x 0.73 m block, its table 0.37 m long on the -y side");
   FeedShoeParams small_shoe;
   small_shoe.length_x_m = 0.036, small_shoe.width_y_m = 0.026, small_shoe.height_m = 0.025;
   add("small_feed_shoe.stl", feed_shoe(small_shoe), true, "small feed shoe: four walls 36 x 26 mm, 25 mm high");

@@ -305,8 +305,8 @@ TEST_CASE("the committed assets in assets/meshes are the generator's output", "[
     TriMesh loaded = load_mesh(path);
     REQUIRE(loaded.triangles.size() == a.mesh.triangles.size());
     CHECK(loaded.vertices.size() == a.mesh.vertices.size());
-    // corner by corner, to float32 rounding: coordinates below 0.5 m have a float spacing of at most
-    // 6e-8 m, so rounding moves them by at most 3e-8 m
+    // corner by corner, to float32 rounding: coordinates below 1 m (the tile die reaches 0.52 m) have
+    // a float spacing of at most 2^-24 m = 6e-8 m, so rounding moves them by at most 3e-8 m
     double worst = 0;
     for (std::size_t t = 0; t < loaded.triangles.size(); ++t)
       for (int k = 0; k < 3; ++k)
