@@ -580,9 +580,21 @@ bool DistanceField::Impl::interpolate(const ConstAccessor& acc, double x, double
   float c[2][2][2];
   bool all_on = true;
   using Leaf = FloatTree::LeafNodeType;
-  const Leaf* leaf = nullptr;
-  if ((ijk.x() & 7) != 7 && (ijk.y() & 7) != 7 && (ijk.z() & 7) != 7) leaf = acc.probeConstLeaf(ijk);
-  if (leaf) {
+  const bool one_leaf = (ijk.x() & 7) != 7 && (ijk.y() & 7) != 7 && (ijk.z() & 7) != 7;
+  const Leaf* leaf = acc.probeConstLeaf(ijk);
+  if (one_leaf && !leaf) {
+    // The cell lies in one 8^3 block that has no leaf: a tile (or the background) covers all eight
+    // voxels with one value and one state. Outside the band (the common case for a granule far from
+    // the wall) this is the answer with a single probe instead of eight tree walks.
+    float t = 0;
+    if (!acc.probeValue(ijk, t)) {
+      clamped = t;  // the value of every voxel of the cell, the one lround() picks included
+      return false;
+    }
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k) c[i][j][k] = t;  // an active tile: eight equal values
+  } else if (one_leaf) {
     const openvdb::Index o = Leaf::coordToOffset(ijk);
     const auto& mask = leaf->getValueMask();
     const float* data = leaf->buffer().data();
@@ -594,9 +606,31 @@ bool DistanceField::Impl::interpolate(const ConstAccessor& acc, double x, double
           all_on &= mask.isOn(n);
         }
   } else {
+    // The cell straddles two, four or eight leaves (1 - (7/8)^3 = 33 % of the cells): look each leaf
+    // up once and read its buffer, instead of a tree walk per voxel through the accessor, whose
+    // one-leaf cache misses at every other voxel here. A corner in a block without a leaf reads the
+    // tile through the accessor as before.
+    openvdb::Coord origin[8];
+    const Leaf* leaves[8];
+    int nl = 0;
     for (int i = 0; i < 2; ++i)
       for (int j = 0; j < 2; ++j)
-        for (int k = 0; k < 2; ++k) all_on &= acc.probeValue(ijk.offsetBy(i, j, k), c[i][j][k]);
+        for (int k = 0; k < 2; ++k) {
+          const openvdb::Coord q = ijk.offsetBy(i, j, k);
+          const openvdb::Coord qo(q.x() & ~7, q.y() & ~7, q.z() & ~7);
+          const Leaf* lf = nullptr;
+          int m = 0;
+          while (m < nl && origin[m] != qo) ++m;
+          if (m < nl) lf = leaves[m];
+          else lf = leaves[nl] = (q == ijk ? leaf : acc.probeConstLeaf(q)), origin[nl++] = qo;
+          if (lf) {
+            const openvdb::Index n = Leaf::coordToOffset(q);
+            c[i][j][k] = lf->buffer().data()[n];
+            all_on &= lf->getValueMask().isOn(n);
+          } else {
+            all_on &= acc.probeValue(q, c[i][j][k]);
+          }
+        }
   }
   if (!all_on) {
     clamped = acc.getValue(openvdb::Coord(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)),

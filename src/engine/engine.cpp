@@ -279,6 +279,28 @@ void Engine::update_wall_candidates() {
   const double range = s_.skin + model_.range();
   const int nw = (int)walls_.size();
   wall_row_.assign(n + 1, 0);
+  if (nw <= 64) {
+    // One query per granule and wall: the walls in range as a bit mask, then the rows from the masks
+    // (a mesh wall's query is a distance-field sample, the costly part of a rebuild next to the pairs)
+    std::vector<std::uint64_t> mask(n);
+#pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
+    for (std::int64_t i = 0; i < n; ++i) {
+      SurfacePoint sp;
+      std::uint64_t bits = 0;
+      for (int w = 0; w < nw; ++w)
+        if (walls_[w]->query(p_.x[i], p_.radius[i], range, sp)) bits |= std::uint64_t(1) << w;
+      mask[i] = bits;
+      wall_row_[i + 1] = __builtin_popcountll(bits);
+    }
+    for (std::int64_t i = 0; i < n; ++i) wall_row_[i + 1] += wall_row_[i];
+    wall_cand_.resize(wall_row_[n]);
+#pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
+    for (std::int64_t i = 0; i < n; ++i) {
+      std::int32_t k = wall_row_[i];
+      for (std::uint64_t bits = mask[i]; bits; bits &= bits - 1) wall_cand_[k++] = __builtin_ctzll(bits);
+    }
+    return;
+  }
 #pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
   for (std::int64_t i = 0; i < n; ++i) {
     SurfacePoint sp;
