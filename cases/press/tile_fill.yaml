@@ -67,6 +67,8 @@ sieve:                             # the typical spray-dried curve without the f
   passing_percent: [0, 41.18, 78.82, 95.29, 100]
 
 sources:
+  # The charge lies 22 mm deep in the shoe: too little to reach across the cavity (the run of docs/press.md
+  # filled its near 55 %, 2.5 kg came back); a shoe kept full by its hopper holds a deeper column
   - name: charge                   # the powder in the shoe: 4.3 kg, about 1.4 times what the cavity holds
     material: granule
     lo_m: [-0.312, -0.486, 0.0215] # inside the shoe, 5 mm clear of its walls

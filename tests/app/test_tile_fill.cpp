@@ -138,7 +138,8 @@ TEST_CASE("the tile fill: cavity, shoe, stroke, charge and density map fit toget
 
   // The charge: its insertion box (granules are placed wholly inside it) lies in the shoe and above
   // the die top; it holds more than the cavity can take at random close packing (0.64, Scott & Kilgour 1969,
-  // J. Phys. D 2:863), so that the shoe never runs dry over the cavity
+  // J. Phys. D 2:863). Necessary, not sufficient for a full cavity: the full run (docs/press.md) filled its
+  // near 55 % only, the 22 mm deep charge being pushed by the shoe's back wall as a heap
   REQUIRE(cfg.sources.size() == 1);
   const SourceConfig& src = cfg.sources[0];
   const Box2 charge{src.region_lo.x, src.region_hi.x, src.region_lo.y, src.region_hi.y};
