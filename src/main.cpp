@@ -216,7 +216,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> run_sets;
   run->add_option("--set", run_sets,
                   "override a case-file value, key.path=value (repeatable): pairs.0.kn_N_m=300, "
-                  "stages.1.duration_s=0.2, scale.coarse_grain=2; checked as the file is")
+                  "stages.1.duration_s=0.2, scale.coarse_grain=2; '~key.path' removes a key the file gives "
+                  "('~stages.*.kn_N_m'); checked as the file is")
       ->allow_extra_args(false);
   run->footer(R"(Examples:
   tiledem run cases/default.yaml --out out/default      ends by printing the path of its picture

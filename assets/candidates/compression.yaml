@@ -49,3 +49,18 @@ candidates:
     set: ['contact.cohesion=capillary', 'pairs.*.surface_tension_N_m=0.072']
     nominal: ['pairs.*.liquid_volume_m3=1.8e-13', 'pairs.*.contact_angle_deg=0']
     params: ['pairs.*.liquid_volume_m3=log[1.8e-15,1.8e-12]', 'pairs.*.contact_angle_deg=[0,85]']
+  # Hertz's non-linear elastic normal contact instead of the linear spring (Hertz 1882, J. reine angew.
+  # Math. 92, 156; Johnson 1985, Contact Mechanics, §4.2): F = 4/3 E* sqrt(R*) delta^(3/2), the contact
+  # stiffening with the load. It replaces the linear law, so it replaces the linear stiffness among the
+  # calibrated parameters (`replaces`: the declared `pairs.*.kn_N_m` leaves the model, inert under Hertz)
+  # and removes the stages' own `kn_N_m` (the soft pour of the compression cases), which the Hertz law
+  # refuses. Nominal E: the one that gives the linear law's force at its overlap at 20 kPa on
+  # tests/inputs/small_press.yaml (k = 2000 N/m, R = 0.35 mm, F = sigma d^2 = 9.8e-3 N, delta = F/k =
+  # 4.9 um; granule-granule E* = E / (2 (1 - nu^2)), nu = 0.25): E = 9.6e7 Pa. Calibrated over two decades
+  # around it (log scale).
+  - name: hertz
+    source: "Hertz 1882, J. reine angew. Math. 92:156; Johnson 1985, Contact Mechanics (Cambridge), section 4.2"
+    set: ['contact.normal=hertz', '~stages.*.kn_N_m']
+    nominal: ['materials.0.youngs_modulus_Pa=9.6e7']
+    params: ['materials.0.youngs_modulus_Pa=log[1e7,1e9]']
+    replaces: ['pairs.*.kn_N_m']

@@ -149,6 +149,7 @@ namespace {
 struct Candidate {
   std::string name, source;
   std::vector<std::string> set, nominal, params;
+  std::vector<std::string> replaces;  // declared parameters (keys) it replaces: dropped when it is added
   int line = 0;
 };
 
@@ -170,22 +171,22 @@ std::vector<Candidate> load_candidates(const std::string& path, std::vector<std:
   }
   auto at = [&](const YAML::Node& n) { return path + ":" + std::to_string(n.Mark().line + 1) + ": "; };
   if (!root.IsMap() || !root["candidates"] || !root["candidates"].IsSequence() || root["candidates"].size() == 0) {
-    problems.push_back(path + ": expected `candidates:`, a list of {name, source, set, nominal, params}");
+    problems.push_back(path + ": expected `candidates:`, a list of {name, source, set, nominal, params[, replaces]}");
     return out;
   }
   for (std::size_t i = 0; i < root["candidates"].size(); ++i) {
     const YAML::Node c = root["candidates"][i];
     const std::string where = "candidates." + std::to_string(i);
     if (!c.IsMap()) {
-      problems.push_back(at(c) + where + ": expected a map {name, source, set, nominal, params}");
+      problems.push_back(at(c) + where + ": expected a map {name, source, set, nominal, params[, replaces]}");
       continue;
     }
     Candidate k;
     k.line = c.Mark().line + 1;
     for (const auto& kv : c) {
       const std::string key = kv.first.as<std::string>();
-      if (key != "name" && key != "source" && key != "set" && key != "nominal" && key != "params")
-        problems.push_back(at(kv.first) + where + "." + key + ": unknown key (name, source, set, nominal, params)");
+      if (key != "name" && key != "source" && key != "set" && key != "nominal" && key != "params" && key != "replaces")
+        problems.push_back(at(kv.first) + where + "." + key + ": unknown key (name, source, set, nominal, params, replaces)");
     }
     for (const char* key : {"name", "source"}) {
       if (!c[key] || !c[key].IsScalar() || c[key].Scalar().empty())
@@ -201,12 +202,25 @@ std::vector<Candidate> load_candidates(const std::string& path, std::vector<std:
                            (std::string(key) == "params" ? " ranges (`pairs.*.k2_over_k1=[1.05,6]`)" : ""));
         continue;
       }
+      const bool removals = std::string(key) == "set";  // `~key.path`: remove a key of the case
       for (const YAML::Node& e : l) {
-        if (!e.IsScalar() || e.Scalar().find('=') == std::string::npos)
-          problems.push_back(at(e) + where + "." + key + ": expected `key.path=value`");
+        const bool removal = removals && e.IsScalar() && !e.Scalar().empty() && e.Scalar()[0] == '~';
+        if (!e.IsScalar() || (!removal && e.Scalar().find('=') == std::string::npos))
+          problems.push_back(at(e) + where + "." + key + ": expected `key.path=value`" + (removals ? " or `~key.path`" : ""));
         else
           dst->push_back(e.Scalar());
       }
+    }
+    if (const YAML::Node l = c["replaces"]) {
+      if (!l.IsSequence() || l.size() == 0)
+        problems.push_back(at(l) + where + ".replaces: a list of parameter key paths (`pairs.*.kn_N_m`)");
+      else
+        for (const YAML::Node& e : l) {
+          if (!e.IsScalar() || e.Scalar().empty() || e.Scalar().find('=') != std::string::npos)
+            problems.push_back(at(e) + where + ".replaces: expected a parameter key path (`pairs.*.kn_N_m`), no value");
+          else
+            k.replaces.push_back(e.Scalar());
+        }
     }
     for (const std::string& p : k.params) {
       try {
@@ -546,6 +560,16 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       const Candidate& best = cands[ranking[0].cand];
       log << "== loop 4/4: add `" << best.name << "` and calibrate again (" << (out / "after").string() << ")\n";
       CalibrateOptions c1 = c0;
+      // A candidate that replaces declared parameters (Hertz's modulus for the linear k_n): they leave the model
+      c1.params.clear();
+      for (std::size_t k = 0; k < params.size(); ++k)
+        if (std::find(best.replaces.begin(), best.replaces.end(), params[k].key) == best.replaces.end())
+          c1.params.push_back(opt.params[k]);
+        else
+          log << "`" << best.name << "` replaces the declared parameter `" << params[k].key << "`: it leaves the model\n";
+      for (const std::string& r : best.replaces)
+        if (std::none_of(params.begin(), params.end(), [&](const CalibrationParameter& p) { return p.key == r; }))
+          log << "`" << best.name << "` replaces `" << r << "`, which is not a declared parameter here: nothing replaced\n";
       c1.params.insert(c1.params.end(), best.params.begin(), best.params.end());
       c1.extra_set = best.set;
       c1.out_dir = (out / "after").string();
@@ -746,11 +770,21 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     }
     md += "\n## Fitted parameters\n\n| parameter | before | after |\n|---|---|---|\n";
     auto pv = [](double v, double sd) { return fmtv("%.5g", v) + (std::isfinite(sd) ? fmtv(" ± %.3g", sd) : std::string(" (sd not determined)")); };
-    for (std::size_t k = 0; k < (have_best ? after.params.size() : params.size()); ++k) {
-      const std::string key = have_best ? after.params[k].key : params[k].key;
-      md += "| `" + key + "` | " + (k < params.size() ? pv(before.theta[k], before.sd[k]) : std::string("(not in the model)")) +
-            " | " + (have_best ? pv(after.theta[k], after.sd[k]) : std::string("-")) + " |\n";
+    // The declared parameters (after: fitted again, or replaced by the candidate), then the candidate's
+    auto after_index = [&](const std::string& key) -> int {
+      for (std::size_t q = 0; q < after.params.size(); ++q)
+        if (after.params[q].key == key) return static_cast<int>(q);
+      return -1;
+    };
+    for (std::size_t k = 0; k < params.size(); ++k) {
+      const int a = have_best ? after_index(params[k].key) : -1;
+      md += "| `" + params[k].key + "` | " + pv(before.theta[k], before.sd[k]) + " | " +
+            (!have_best ? std::string("-") : a >= 0 ? pv(after.theta[a], after.sd[a])
+                                                    : "(replaced by `" + cands[ranking[0].cand].name + "`)") + " |\n";
     }
+    for (std::size_t q = 0; have_best && q < after.params.size(); ++q)
+      if (std::none_of(params.begin(), params.end(), [&](const CalibrationParameter& p) { return p.key == after.params[q].key; }))
+        md += "| `" + after.params[q].key + "` | (not in the model) | " + pv(after.theta[q], after.sd[q]) + " |\n";
     md += "\nCalibrations: `before/report.md`" + std::string(have_best ? ", `after/report.md`" : "") + ".\n";
     md += "\n## Residuals\n\nr = (run at the fit − measured) / s, s² = uncertainty² + the simulation's scatter² (the "
           "first calibration's surrogate noise; held-out channels: the uncertainty). Structure: least squares of r on an "

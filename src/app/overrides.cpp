@@ -60,14 +60,16 @@ YAML::Node find_key(const YAML::Node& map, const std::string& key) {
 }
 
 // Apply one override; false (with a problem) when its key path or value is refused.
-bool apply_one(YAML::Node& root, const Override& o, const SchemaNode& schema, std::vector<CaseProblem>& out) {
+// `wild`: the override came from a `*` (a removal then leaves an item without the key alone).
+bool apply_one(YAML::Node& root, const Override& o, const SchemaNode& schema, std::vector<CaseProblem>& out,
+               bool wild = false) {
   YAML::Node value;
-  try {
-    value = YAML::Load(o.value);
-  } catch (const YAML::Exception& e) {
-    out.push_back(set_problem(o.arg, o.path(), "the value is not valid YAML: " + e.msg));
-    return false;
-  }
+  if (!o.remove) try {
+      value = YAML::Load(o.value);
+    } catch (const YAML::Exception& e) {
+      out.push_back(set_problem(o.arg, o.path(), "the value is not valid YAML: " + e.msg));
+      return false;
+    }
 
   // Walk the schema and the tree together; `node` is the parent of keys[i]
   const SchemaNode* s = &schema;
@@ -101,9 +103,22 @@ bool apply_one(YAML::Node& root, const Override& o, const SchemaNode& schema, st
         return false;
       }
       YAML::Node child = find_key(node, k);
+      if (last && o.remove) {
+        if (child.IsDefined()) node.remove(k);
+        else if (!wild) {
+          out.push_back(set_problem(o.arg, path, "`" + path + "` is not in the case file: there is nothing to remove"));
+          return false;
+        }
+        return true;
+      }
       if (last) {
         node[k] = value;  // an existing key keeps its place in the map
         return true;
+      }
+      if (o.remove && (!child.IsDefined() || child.IsNull())) {
+        if (wild) return true;
+        out.push_back(set_problem(o.arg, path, "`" + path + "` is not in the case file: there is nothing to remove under it"));
+        return false;
       }
       if (!child.IsDefined() || child.IsNull()) {
         // A map left out of the file (or a list: items must exist, see below)
@@ -127,6 +142,11 @@ bool apply_one(YAML::Node& root, const Override& o, const SchemaNode& schema, st
       if (!node.IsSequence() || idx >= n) {
         out.push_back(set_problem(o.arg, path, "index " + k + " is past the end of `" + here + "` (" +
                                                    std::to_string(n) + (n == 1 ? " item" : " items") + " in the case file)"));
+        return false;
+      }
+      if (last && o.remove) {
+        out.push_back(set_problem(o.arg, path, "a removal names a map key (`~stages.0.kn_N_m`), not a list item: set "
+                                                   "the whole list instead (`--set " + here + "=[...]`)"));
         return false;
       }
       if (last) {
@@ -214,23 +234,28 @@ std::string Override::path() const { return join_keys(keys, keys.size()); }
 
 Override parse_override(const std::string& arg) {
   auto refuse = [&](const std::string& msg) { throw CaseError({set_problem(arg, "", msg)}); };
-  const std::size_t eq = arg.find('=');
-  if (eq == std::string::npos) refuse("expected key.path=value (e.g. `pairs.0.kn_N_m=400`)");
   Override o;
   o.arg = arg;
-  o.value = arg.substr(eq + 1);
+  o.remove = !arg.empty() && arg[0] == '~';
+  const std::size_t eq = arg.find('=');
+  if (o.remove && eq != std::string::npos)
+    refuse("a removal takes no value: `~key.path` removes the key (`~stages.0.kn_N_m`)");
+  if (!o.remove && eq == std::string::npos)
+    refuse("expected key.path=value (e.g. `pairs.0.kn_N_m=400`), or ~key.path to remove a key");
+  const std::size_t from = o.remove ? 1 : 0, to = o.remove ? arg.size() : eq;
+  if (!o.remove) o.value = arg.substr(eq + 1);
   // `a[0].b` is read as `a.0.b`
   std::string path;
-  for (char c : arg.substr(0, eq)) {
+  for (char c : arg.substr(from, to - from)) {
     if (c == '[') path += '.';
     else if (c != ']') path += c;
   }
-  if (path.empty()) refuse("the key path before `=` is empty");
+  if (path.empty()) refuse(o.remove ? "the key path after `~` is empty" : "the key path before `=` is empty");
   std::size_t start = 0;
   while (true) {
     const std::size_t dot = path.find('.', start);
     std::string part = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (part.empty()) refuse("the key path `" + arg.substr(0, eq) + "` has an empty part");
+    if (part.empty()) refuse("the key path `" + arg.substr(from, to - from) + "` has an empty part");
     o.keys.push_back(part);
     if (dot == std::string::npos) break;
     start = dot + 1;
@@ -250,7 +275,7 @@ void apply_overrides(YAML::Node& root, const std::vector<Override>& overrides, c
     std::vector<Override> each;
     if (expand_wildcards(root, o, each, problems))
       for (const Override& c : each)
-        if (!apply_one(root, c, schema, problems)) break;  // the same key path fails for every item: once
+        if (!apply_one(root, c, schema, problems, true)) break;  // the same key path fails for every item: once
   }
 }
 

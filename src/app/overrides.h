@@ -1,4 +1,7 @@
 // Command-line overrides of a case file: `--set key.path=value` (tiledem run, tiledem sweep).
+// `--set '~key.path'` removes a key the file gives (Hydra's override grammar: `~` deletes), so that a
+// value the file sets can be left to its default or dropped where another option refuses it
+// (`~stages.*.kn_N_m` before `contact.normal=hertz`).
 //
 // The key path is dot-separated with 0-based list indices (`pairs.0.kn_N_m`, `stages.2.duration_s`,
 // `walls.1.motion.speed_m_s`, `gravity_m_s2.2`, `seed`; `pairs[0].kn_N_m` is read the same; `*` for an
@@ -27,17 +30,21 @@ struct Override {
   std::string arg;                 // as given: `pairs.0.kn_N_m=400`
   std::vector<std::string> keys;   // `pairs`, `0`, `kn_N_m`
   std::string value;               // `400` (YAML text)
+  bool remove = false;             // `~key.path`: remove the key (no value)
   // The key path as the schema check writes it: `pairs[0].kn_N_m`.
   std::string path() const;
 };
 
-// Split `key.path=value` at the first `=`. Throws CaseError (naming the argument) when there is no `=`,
-// the key path is empty or has an empty part (`a..b`, `a.`).
+// Split `key.path=value` at the first `=`, or read `~key.path` (a removal). Throws CaseError (naming the
+// argument) when there is no `=`, the key path is empty or has an empty part (`a..b`, `a.`), or a removal
+// carries a value (`~a.b=1`).
 Override parse_override(const std::string& arg);
 
 // Apply the overrides in order to `root` (the parsed case; an empty document becomes a map). Key paths
 // are checked against `schema` (the case schema); every problem is appended to `problems`, named by the
-// `--set` argument, and the overrides that have one are not applied.
+// `--set` argument, and the overrides that have one are not applied. A removal must name a map key: one
+// that the file does not give is a problem, except under a `*`, where the items that lack it are left
+// as they are (none of them having it is not a problem: the key is then at its default everywhere).
 void apply_overrides(YAML::Node& root, const std::vector<Override>& overrides, const SchemaNode& schema,
                      std::vector<CaseProblem>& problems);
 

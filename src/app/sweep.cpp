@@ -83,6 +83,8 @@ std::vector<std::string> split_values(const std::string& text) {
 SweepAxis parse_sweep_axis(const std::string& arg) {
   auto refuse = [&](const std::string& msg) { throw CaseError({{"--set " + arg, 0, 0, "", msg}}); };
   const std::size_t eq = arg.find('=');
+  if (!arg.empty() && arg[0] == '~')
+    refuse("a removal (`~key.path`) is not a sweep axis: remove the key in the case file the sweep runs");
   if (eq == std::string::npos) refuse("expected key.path=value1,value2,... (e.g. `pairs.0.kn_N_m=250,400`)");
   SweepAxis a;
   a.arg = arg;

@@ -170,3 +170,37 @@ TEST_CASE("the restart fingerprint covers the overrides", "[overrides]") {
   CHECK(case_fingerprint(kCase, {"seed=3", "pairs.0.kn_N_m=1"}) != case_fingerprint(kCase, {"pairs.0.kn_N_m=1", "seed=3"}));
   CHECK(set_args({"seed=3", "walls.0.normal=[0, 0, 1]"}) == " --set seed=3 --set 'walls.0.normal=[0, 0, 1]'");
 }
+
+TEST_CASE("overrides: `~key.path` removes a key the file gives", "[overrides]") {
+  // Removed, a key takes its default, as if the file left it out (the schema's `seed` default is 1)
+  const std::string seeded = kCase + "seed: 9\n";
+  auto with = [&](const std::vector<std::string>& sets) { return load_case_from_string(seeded, "case.yaml", "/b", sets); };
+  CHECK(with({}).seed == 9);
+  CHECK(with({"~seed"}).seed == 1);
+  // A removal under `*`: the items that have the key lose it, those without are left as they are
+  // (stage 2 gives max_duration_s only)
+  CaseConfig c = load({"~stages.*.duration_s", "stages.0.max_duration_s=0.1", "stages.1.max_duration_s=0.2",
+                        "stages.1.ke_per_granule_J=1e-9"});
+  CHECK(c.stages[1].duration_s == 0);
+  CHECK(c.stages[1].max_duration_s == 0.2);
+  CHECK(c.stages[2].max_duration_s == 0.3);
+  CHECK(load({}).stages[1].duration_s == 0.2);
+  // A removal, then a value of another key that the removed one excluded (two ways to give the damping)
+  CaseConfig d = load({"~pairs.*.restitution", "pairs.*.damping_Ns_m=0.001"});
+  CHECK(!d.pairs[0].restitution);
+  CHECK(*d.pairs[1].damping_ns_m == 0.001);
+  CHECK(problems({"pairs.*.damping_Ns_m=0.001"}).size() == 2);  // without the removal: both given, refused
+  // Refused: a key the file does not give, a value, an empty path, a list item, an unknown key, and a
+  // required key removed (the file's check, reported against the argument)
+  CHECK(problem({"~seed"}) == "--set ~seed: seed: `seed` is not in the case file: there is nothing to remove");
+  CHECK(problem({"~time_step.safety"}) ==
+        "--set ~time_step.safety: time_step: `time_step` is not in the case file: there is nothing to remove under it");
+  CHECK_THROWS_WITH(parse_override("~seed=3"), Catch::Contains("--set ~seed=3: a removal takes no value"));
+  CHECK_THROWS_WITH(parse_override("~"), Catch::Contains("the key path after `~` is empty"));
+  CHECK_THAT(problem({"~pairs.0"}), Catch::Contains("a removal names a map key"));
+  CHECK_THAT(problem({"~pairs.0.kn_Nm"}), Catch::Contains("unknown key `kn_Nm` in `pairs[0]`, did you mean `kn_N_m`?"));
+  CHECK(problem({"~sources.0.material"}) == "--set ~sources.0.material: sources[0].material: missing required key `material`");
+  // It is part of the fingerprint and quoted for the shell
+  CHECK(case_fingerprint(seeded, {"~seed"}) != case_fingerprint(seeded, {}));
+  CHECK(set_args({"~seed"}) == " --set '~seed'");
+}

@@ -25,6 +25,7 @@ TEST_CASE("sweep value lists split at top-level commas only", "[sweep]") {
   CHECK(a.key == "pairs.0.kn_N_m");
   CHECK(a.values == std::vector<std::string>{"250", "400"});
   CHECK_THROWS_WITH(parse_sweep_axis("seed"), Catch::Contains("--set seed: expected key.path=value1,value2"));
+  CHECK_THROWS_WITH(parse_sweep_axis("~seed"), Catch::Contains("--set ~seed: a removal (`~key.path`) is not a sweep axis"));
   CHECK_THROWS_WITH(parse_sweep_axis("seed=1,,2"), Catch::Contains("--set seed=1,,2: value 2 of 3 is empty"));
   CHECK_THROWS_WITH(parse_sweep_axis("walls.0.normal=[0,0,1"), Catch::Contains("--set walls.0.normal=[0,0,1: the value list: unclosed"));
 }

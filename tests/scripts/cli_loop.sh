@@ -11,7 +11,8 @@
 #    lower BIC and the held-out chi^2, and the fitted k2/k1 must be 3 within the tolerance below;
 #  - hidden: every candidate of assets/candidates/compression.yaml is traced (its signature run on this
 #    case completed: none refused, none failed);
-#  - control: the residual must be random within the uncertainty and nothing added (no trace run).
+#  - control: the residual must be random within the uncertainty and nothing added (no trace run);
+#  - hertz alone on the hidden set: a candidate that replaces a declared parameter (k_n -> E).
 # Bad input (a candidate key the case refuses) exits 2 before anything runs.
 # Usage: cli_loop.sh PATH/TO/tiledem REPO_ROOT
 set -euo pipefail
@@ -77,6 +78,24 @@ set +e
 set -e
 [ "$rc" = 2 ] && grep -q "bad.yaml:.*hysteretic.*k2_over_k1" bad.log && [ ! -d badout/before ] ||
   { cat bad.log; fail "a refused candidate setting not refused before running (exit $rc)"; }
+# A malformed candidates file: every problem named with its line, nothing run
+cat > bad2.yaml <<'YAML'
+candidates:
+  - name: a
+    source: s
+    set: ['contact.normal']
+    nominal: ['pairs.*.friction=0.4']
+    params: ['pairs.*.friction=[0,1]']
+    replaces: ['pairs.*.kn_N_m=3']
+    extra: 1
+YAML
+set +e
+"$tiledem" loop hidden --params 'pairs.*.kn_N_m=log[1000,8000]' --candidates bad2.yaml --out badout2 > bad2.log 2>&1; rc=$?
+set -e
+[ "$rc" = 2 ] && [ ! -d badout2/before ] && grep -q "bad2.yaml:4: candidates.0.set: expected \`key.path=value\` or \`~key.path\`" bad2.log &&
+  grep -q "bad2.yaml:7: candidates.0.replaces: expected a parameter key path" bad2.log &&
+  grep -q "bad2.yaml:8: candidates.0.extra: unknown key" bad2.log ||
+  { cat bad2.log; fail "a malformed candidates file not refused with its lines (exit $rc)"; }
 
 loop() {  # name
   /usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "$1" --held-out "${1}40" --params 'pairs.*.kn_N_m=log[1000,8000]' \
@@ -119,5 +138,31 @@ assert c["residual_before"]["all fitted"]["verdict"].startswith("random"), c["re
 assert c["added"] is None and c["ranking"] == [], c["conclusion"]
 PY
 for f in report.md loop.json; do [ -f "loop_hidden/$f" ] || fail "no $f"; done
+
+# A candidate that replaces a declared parameter: `hertz` alone, tried on the hidden set. The first
+# calibration, the runs at its fit and hertz's signature run are those of loop_hidden, resumed; the
+# second calibration fits the modulus with k_n out of the model (inert under Hertz): p stays 1.
+cp -r loop_hidden loop_hertz && rm -rf loop_hertz/after
+python3 - "$cands" > hertz_only.yaml <<'PY'
+import re, sys
+text = open(sys.argv[1]).read()
+entries = re.split(r"(?m)^(?=  - name: )", text[text.index("candidates:"):])
+print("candidates:\n" + next(e for e in entries if e.startswith("  - name: hertz")))
+PY
+"$tiledem" loop hidden --held-out hidden40 --params 'pairs.*.kn_N_m=log[1000,8000]' --candidates hertz_only.yaml \
+  --budget 5 --budget-after 5 --jobs 2 --out loop_hertz > loop_hertz.log 2>&1 || { cat loop_hertz.log; fail "the loop with hertz failed"; }
+grep -q "5 completed before" loop_hertz.log || fail "the first calibration was not resumed"
+grep -q '(replaced by `hertz`)' loop_hertz/report.md || fail "report.md does not show k_n replaced by hertz"
+python3 - loop_hertz/loop.json <<'PY'
+import json, sys
+h = json.load(open(sys.argv[1]))
+print("hertz: tried", h["tried"], "after", h["parameters_after"], "BIC %.1f -> %.1f" %
+      (h["information_criteria"]["before"]["BIC"], h["information_criteria"]["after"]["BIC"]))
+assert h["tried"] == "hertz", h["conclusion"]
+assert list(h["parameters_after"]) == ["materials.0.youngs_modulus_Pa"], h["parameters_after"]
+assert h["information_criteria"]["after"]["parameters"] == 1, h["information_criteria"]
+E = h["parameters_after"]["materials.0.youngs_modulus_Pa"]["value"]
+assert 1e7 <= E <= 1e9, E
+PY
 grep -q "## Candidates" loop_hidden/report.md || fail "report.md has no candidates"
 echo "cli_loop: ok"
