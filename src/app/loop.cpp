@@ -544,21 +544,31 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       log << "== loop 3/4: no trace: the residual is random within the uncertainty, nothing is missing\n";
     }
 
-    // 4. Add the best
-    const bool have_best = structured && !ranking.empty() && ranking[0].status == "completed" && ranking[0].m.cosine >= 0.5;
-    bool kept = false;
-    CalResult after;
-    std::vector<double> y1(ch.size(), kNaN), r1;
-    double chi2_0 = 0, chi2_1 = kNaN, ho0 = 0, ho1 = kNaN;
+    // 4. Add the best: recalibrate the best-ranked candidates that match (up to --try of them, cosine >= 0.5)
+    // and take the one with the lowest BIC (the trace's linear match ranks; the second fit decides)
+    struct Tried {
+      std::size_t cand = 0;
+      CalResult after;
+      std::vector<double> y1, r1;
+      double chi2 = kNaN, ho = kNaN;
+      int p = 0;
+      std::vector<std::pair<std::string, ResidualStructure>> st;
+      std::string dir;
+    };
+    std::vector<Tried> tried;
+    double chi2_0 = 0, ho0 = 0;
     for (std::size_t c = 0; c < nfit_ch; ++c) chi2_0 += r0[c] * r0[c];
     const std::vector<double> h0 = residual(y0, nfit_ch, ch.size());
     for (double v : h0) ho0 += v * v;
     const int n = static_cast<int>(nfit_ch);
-    int p1 = p0;
-    std::vector<std::pair<std::string, ResidualStructure>> st1;
-    if (have_best) {
-      const Candidate& best = cands[ranking[0].cand];
-      log << "== loop 4/4: add `" << best.name << "` and calibrate again (" << (out / "after").string() << ")\n";
+    const int ntry = std::max(1, opt.try_count);
+    for (std::size_t q = 0; structured && q < ranking.size() && static_cast<int>(tried.size()) < ntry; ++q) {
+      if (ranking[q].status != "completed" || !(ranking[q].m.cosine >= 0.5)) break;  // sorted: the rest match less
+      const Candidate& best = cands[ranking[q].cand];
+      Tried t;
+      t.cand = ranking[q].cand;
+      t.dir = q == 0 ? "after" : "after-" + safe_name(best.name);
+      log << "== loop 4/4: add `" << best.name << "` and calibrate again (" << (out / t.dir).string() << ")\n";
       CalibrateOptions c1 = c0;
       // A candidate that replaces declared parameters (Hertz's modulus for the linear k_n): they leave the model
       c1.params.clear();
@@ -572,45 +582,64 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
           log << "`" << best.name << "` replaces `" << r << "`, which is not a declared parameter here: nothing replaced\n";
       c1.params.insert(c1.params.end(), best.params.begin(), best.params.end());
       c1.extra_set = best.set;
-      c1.out_dir = (out / "after").string();
+      c1.out_dir = (out / t.dir).string();
       c1.budget = opt.budget_after;
       rc = run_calibrate_command(c1, log);
       if (rc != 0) return rc;
-      after = read_calibration(c1.out_dir, c1.params);
-      sims += after.runs;
-      p1 = static_cast<int>(c1.params.size());
+      t.after = read_calibration(c1.out_dir, c1.params);
+      sims += t.after.runs;
+      t.p = static_cast<int>(c1.params.size());
       std::vector<DatasetRun> ar;
       std::vector<std::string> set = best.set;
-      for (const std::string& x : fitted_settings(after)) set.push_back(x);
+      for (const std::string& x : fitted_settings(t.after)) set.push_back(x);
       for (std::size_t i = 0; i < ds.size(); ++i) ar.push_back(dataset_run(ds[i], i, "after-" + best.name, set));
       rc = run_dataset_jobs(opt, tdir, ds, ar, log);
       sims += static_cast<int>(ar.size());
       if (rc == 130) return 130;
+      t.y1.assign(ch.size(), kNaN);
       std::size_t c = 0;
       bool ok = true;
-      for (const DatasetRun& t : ar) {
-        if (t.run.status != "completed") ok = false;
-        for (std::size_t q = 0; q < t.values.size(); ++q) y1[c + q] = t.values[q];
-        while (c < ch.size() && ch[c].dataset == t.dataset) ++c;
+      for (const DatasetRun& d : ar) {
+        if (d.run.status != "completed") ok = false;
+        for (std::size_t k = 0; k < d.values.size(); ++k) t.y1[c + k] = d.values[k];
+        while (c < ch.size() && ch[c].dataset == d.dataset) ++c;
       }
-      r1 = residual(y1, 0, nfit_ch);
-      chi2_1 = 0;
-      for (double v : r1) chi2_1 += v * v;
-      ho1 = 0;
-      for (double v : residual(y1, nfit_ch, ch.size())) ho1 += v * v;
-      if (!ok || !std::isfinite(chi2_1)) chi2_1 = kNaN;
-      if (std::isfinite(chi2_1)) st1 = structures(r1, p1);
+      t.r1 = residual(t.y1, 0, nfit_ch);
+      t.chi2 = 0;
+      for (double v : t.r1) t.chi2 += v * v;
+      t.ho = 0;
+      for (double v : residual(t.y1, nfit_ch, ch.size())) t.ho += v * v;
+      if (!ok || !std::isfinite(t.chi2)) t.chi2 = kNaN;
+      if (std::isfinite(t.chi2)) t.st = structures(t.r1, t.p);
+      log << fmtv("  %-16s after its fit: chi^2 %.4g, BIC %.4g, held-out chi^2 %.4g\n", best.name.c_str(), t.chi2,
+                  t.chi2 + t.p * std::log(double(n)), t.ho);
+      tried.push_back(std::move(t));
     }
     // Information criteria: -2 ln L = chi^2 + const for Gaussian errors of known s
+    auto bic_of = [&](const Tried& t) { return t.chi2 + t.p * std::log(double(n)); };
+    std::size_t sel = 0;
+    for (std::size_t k = 1; k < tried.size(); ++k)
+      if (std::isfinite(bic_of(tried[k])) && !(bic_of(tried[sel]) <= bic_of(tried[k]))) sel = k;
+    const bool have_best = !tried.empty();
+    static const Tried kNone{};
+    const Tried& chosen = have_best ? tried[sel] : kNone;
+    const CalResult& after = chosen.after;
+    const std::vector<double> y1 = have_best ? chosen.y1 : std::vector<double>(ch.size(), kNaN);
+    const double chi2_1 = have_best ? chosen.chi2 : kNaN, ho1 = have_best ? chosen.ho : kNaN;
+    const int p1 = have_best ? chosen.p : p0;
+    const auto& st1 = chosen.st;
+    const std::string chosen_name = have_best ? cands[chosen.cand].name : std::string();
     const double bic0 = chi2_0 + p0 * std::log(double(n)), aic0 = chi2_0 + 2 * p0;
     const double bic1 = chi2_1 + p1 * std::log(double(n)), aic1 = chi2_1 + 2 * p1;
     const bool held = ch.size() > nfit_ch;
+    bool kept = false;
     if (have_best && std::isfinite(chi2_1)) kept = bic1 < bic0 && (!held || ho1 < ho0);
     std::string conclusion;
+    const std::string of = tried.size() > 1 ? fmtv(" (the lowest BIC of the %zu recalibrated)", tried.size()) : std::string();
     if (!structured) conclusion = "the residual is random within the uncertainty: nothing is missing, nothing added";
     else if (!have_best) conclusion = "the residual is structured, but no candidate matches it (best cosine below 0.5): nothing added";
-    else if (kept) conclusion = "`" + cands[ranking[0].cand].name + "` added: BIC and the held-out error improve";
-    else conclusion = "`" + cands[ranking[0].cand].name + "` tried and not kept: " +
+    else if (kept) conclusion = "`" + chosen_name + "` added" + of + ": BIC and the held-out error improve";
+    else conclusion = "`" + chosen_name + "` tried" + of + " and not kept: " +
                       (!(bic1 < bic0) ? std::string("it does not pay for its parameters (BIC)") : std::string("the held-out datasets do not improve"));
     log << "loop: " << conclusion << fmtv("; %d simulations\n", sims);
 
@@ -618,8 +647,18 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     ordered_json j;
     j["command"] = "tiledem loop";
     j["conclusion"] = conclusion;
-    j["added"] = kept ? ordered_json(cands[ranking[0].cand].name) : ordered_json(nullptr);
-    j["tried"] = have_best ? ordered_json(cands[ranking[0].cand].name) : ordered_json(nullptr);
+    j["added"] = kept ? ordered_json(chosen_name) : ordered_json(nullptr);
+    j["tried"] = have_best ? ordered_json(chosen_name) : ordered_json(nullptr);
+    ordered_json jt = ordered_json::array();
+    for (const Tried& t : tried) {
+      ordered_json pa;
+      for (std::size_t k = 0; k < t.after.params.size(); ++k)
+        pa[t.after.params[k].key] = {{"value", t.after.theta[k]}, {"sd", num(t.after.sd[k])}};
+      jt.push_back({{"name", cands[t.cand].name}, {"folder", t.dir}, {"parameters", t.p}, {"chi2", num(t.chi2)},
+                    {"BIC", num(bic_of(t))}, {"held_out_chi2", num(t.ho)}, {"parameters_after", pa},
+                    {"simulations", t.after.runs}});
+    }
+    j["recalibrated"] = jt;
     ordered_json jb;
     for (std::size_t k = 0; k < params.size(); ++k) jb[params[k].key] = {{"value", before.theta[k]}, {"sd", num(before.sd[k])}};
     j["parameters_before"] = jb;
@@ -780,12 +819,14 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       const int a = have_best ? after_index(params[k].key) : -1;
       md += "| `" + params[k].key + "` | " + pv(before.theta[k], before.sd[k]) + " | " +
             (!have_best ? std::string("-") : a >= 0 ? pv(after.theta[a], after.sd[a])
-                                                    : "(replaced by `" + cands[ranking[0].cand].name + "`)") + " |\n";
+                                                    : "(replaced by `" + chosen_name + "`)") + " |\n";
     }
     for (std::size_t q = 0; have_best && q < after.params.size(); ++q)
       if (std::none_of(params.begin(), params.end(), [&](const CalibrationParameter& p) { return p.key == after.params[q].key; }))
         md += "| `" + after.params[q].key + "` | (not in the model) | " + pv(after.theta[q], after.sd[q]) + " |\n";
-    md += "\nCalibrations: `before/report.md`" + std::string(have_best ? ", `after/report.md`" : "") + ".\n";
+    md += "\nCalibrations: `before/report.md`";
+    for (const Tried& t : tried) md += ", `" + t.dir + "/report.md` (+ " + cands[t.cand].name + ")";
+    md += ".\n";
     md += "\n## Residuals\n\nr = (run at the fit − measured) / s, s² = uncertainty² + the simulation's scatter² (the "
           "first calibration's surrogate noise; held-out channels: the uncertainty). Structure: least squares of r on an "
           "intercept, a trend against each curve's x normalised to [−1, 1] and a hysteresis term (+1 unloading, −1 "
@@ -822,13 +863,17 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
           "parameter) is the larger for n ≥ 8 and it picks the true model as n grows, so the loop does not add an "
           "effect the data do not demand.\n\n| model | p | χ² (fitted) | AIC | BIC | χ² held out |\n|---|---|---|---|---|---|\n";
     md += fmtv("| before | %d | %.4g | %.4g | %.4g | %s |\n", p0, chi2_0, aic0, bic0, held ? fmtv("%.4g", ho0).c_str() : "-");
-    if (have_best)
-      md += fmtv("| after (+ %s) | %d | %.4g | %.4g | %.4g | %s |\n", cands[ranking[0].cand].name.c_str(), p1, chi2_1, aic1,
-                 bic1, held ? fmtv("%.4g", ho1).c_str() : "-");
+    for (std::size_t k = 0; k < tried.size(); ++k) {
+      const Tried& t = tried[k];
+      md += fmtv("| after (+ %s)%s | %d | %.4g | %.4g | %.4g | %s |\n", cands[t.cand].name.c_str(),
+                 k == sel ? (tried.size() > 1 ? " **lowest BIC**" : "") : "", t.p, t.chi2, t.chi2 + 2 * t.p, bic_of(t),
+                 held ? fmtv("%.4g", t.ho).c_str() : "-");
+    }
     md += fmtv("\nn = %d fitted channels, %zu held out.\n", n, ch.size() - nfit_ch);
     md += fmtv("\n## Simulations\n\n%d in all: %d in the first calibration, %zu at its fit, %zu for the signatures",
                sims, before.runs, base.size(), structured ? cands.size() * nfit : std::size_t(0));
-    if (have_best) md += fmtv(", %d in the second calibration, %zu at its fit", after.runs, ds.size());
+    for (const Tried& t : tried)
+      md += fmtv(", %d in the second calibration with %s, %zu at its fit", t.after.runs, cands[t.cand].name.c_str(), ds.size());
     md += ".\n";
     if (!pngs.empty()) {
       md += "\n## Plots\n\n";

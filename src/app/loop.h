@@ -40,6 +40,7 @@ struct LoopOptions : JobSettings {
   std::string candidates;              // CANDIDATES.yaml
   std::string out_dir;
   int budget = 0, budget_after = 0;    // design points of the two calibrations (0: tiledem calibrate's default)
+  int try_count = 2;                   // recalibrate up to this many best-ranked matching candidates; keep the lowest BIC
   bool plots = true;
 };
 

@@ -7,8 +7,9 @@
 # number, 12 channels) and a held-out one (the same at 40 kPa). Noise: Gaussian, seeded, 5 % of each
 # modulus and 25 % of each irreversible strain; stated uncertainties 10 % and 50 % (the noise and the
 # specimen scatter, below). The loop calibrates k_n alone (the declared linear model), then:
-#  - hidden: the residual must be structured, the trace must rank `hysteretic` first, adding it must
-#    lower BIC and the held-out chi^2, and the fitted k2/k1 must be 3 within the tolerance below;
+#  - hidden: the residual must be structured, the trace must rank `hysteretic` first, of the two best
+#    recalibrated (--try 2) it must have the lower BIC, adding it must lower BIC and the held-out chi^2,
+#    and the fitted k2/k1 must be 3 within the tolerance below;
 #  - hidden: every candidate of assets/candidates/compression.yaml is traced (its signature run on this
 #    case completed: none refused, none failed);
 #  - control: the residual must be random within the uncertainty and nothing added (no trace run);
@@ -124,6 +125,11 @@ print("control:", c["residual_before"]["all fitted"]["verdict"], c["residual_bef
       "chi2 %.2f dof %d" % (c["residual_before"]["all fitted"]["chi2"], c["residual_before"]["all fitted"]["dof"]))
 assert rb["verdict"] == "structured", rb
 assert h["ranking"][0]["name"] == "hysteretic", h["ranking"]
+# --try 2 (the default): the two best-ranked are recalibrated, the lowest BIC is kept
+rc2 = h["recalibrated"]
+print("hidden: recalibrated", [(t["name"], t["parameters"], round(t["chi2"], 1), round(t["BIC"], 1)) for t in rc2])
+assert [t["name"] for t in rc2] == [r["name"] for r in h["ranking"][:2]], (rc2, h["ranking"])
+assert min(rc2, key=lambda t: t["BIC"])["name"] == "hysteretic", rc2
 assert h["added"] == "hysteretic", h["conclusion"]
 assert ic["after"]["BIC"] < ic["before"]["BIC"] and h["held_out"]["chi2_after"] < h["held_out"]["chi2_before"]
 # Recovery: k2/k1 within 20 % of 3, k1 within 25 % of 2000 N/m. Not within 2 sd: the second fit has 8
@@ -142,7 +148,7 @@ for f in report.md loop.json; do [ -f "loop_hidden/$f" ] || fail "no $f"; done
 # A candidate that replaces a declared parameter: `hertz` alone, tried on the hidden set. The first
 # calibration, the runs at its fit and hertz's signature run are those of loop_hidden, resumed; the
 # second calibration fits the modulus with k_n out of the model (inert under Hertz): p stays 1.
-cp -r loop_hidden loop_hertz && rm -rf loop_hertz/after
+cp -r loop_hidden loop_hertz && rm -rf loop_hertz/after loop_hertz/after-*
 python3 - "$cands" > hertz_only.yaml <<'PY'
 import re, sys
 text = open(sys.argv[1]).read()
