@@ -3,6 +3,8 @@
 // curve, a bad number, a missing case) is refused before anything runs, naming the file and the line;
 // and what they are checked against covers what a real run writes.
 #include <catch2/catch.hpp>
+
+#include <tuple>
 #include <omp.h>
 
 #include <cmath>
@@ -82,6 +84,20 @@ TEST_CASE("the shipped datasets load, with the paper's numbers in SI", "[dataset
   CHECK(f.observables[0].metric == "phi_lin_deg");
   CHECK(f.observables[0].value == 31.5);  // paper §5.1.2
   CHECK(f.deferred.empty());
+  // paper §5.1.2: 26° on AISI 304 steel, 25° on float glass (the plate's material set); §5.1.3: 32°
+  for (auto [dir, metric, value] : {std::tuple<const char*, const char*, double>{"wall_friction_steel", "phi_w_deg", 26},
+                                    {"wall_friction_glass", "phi_w_deg", 25},
+                                    {"repose_angle", "repose_deg", 32}}) {
+    INFO(dir);
+    const Dataset d = load_dataset(kRoot + "/assets/data/" + dir);
+    REQUIRE(d.observables.size() == 1);
+    CHECK(d.observables[0].metric == metric);
+    CHECK(d.observables[0].value == value);
+    CHECK(d.observables[0].uncertainty == 1.0);
+    CHECK(d.deferred.empty());  // the case's observers declare the metric
+  }
+  CHECK(load_dataset(kRoot + "/assets/data/wall_friction_glass").overrides ==
+        std::vector<std::string>{"walls.1.material=float_glass"});
 }
 
 TEST_CASE("a metric and a curve make one channel per value, with the curve's x as a control", "[dataset]") {
