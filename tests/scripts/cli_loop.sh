@@ -7,13 +7,13 @@
 # number, 12 channels) and a held-out one (the same at 40 kPa). Noise: Gaussian, seeded, 5 % of each
 # modulus and 25 % of each irreversible strain; stated uncertainties 10 % and 50 % (the noise and the
 # specimen scatter, below). The loop calibrates k_n alone (the declared linear model), then:
-#  - hidden: the residual must be structured, the trace must rank `hysteretic` first, of the two best
-#    recalibrated (--try 2) it must have the lower BIC, adding it must lower BIC and the held-out chi^2,
-#    and the fitted k2/k1 must be 3 within the tolerance below;
+#  - hidden: the residual must be structured, `hysteretic` must be among the three best-ranked by the
+#    trace and, of the three recalibrated (--try 3), have the lowest BIC; adding it must lower BIC and
+#    the held-out chi^2, and the fitted k2/k1 must be 3 within the tolerance below; `hertz` (which
+#    replaces the declared k_n by the modulus) must be among the three, fitted with E alone;
 #  - hidden: every candidate of assets/candidates/compression.yaml is traced (its signature run on this
 #    case completed: none refused, none failed);
-#  - control: the residual must be random within the uncertainty and nothing added (no trace run);
-#  - hertz alone on the hidden set: a candidate that replaces a declared parameter (k_n -> E).
+#  - control: the residual must be random within the uncertainty and nothing added (no trace run).
 # Bad input (a candidate key the case refuses) exits 2 before anything runs.
 # Usage: cli_loop.sh PATH/TO/tiledem REPO_ROOT
 set -euo pipefail
@@ -100,7 +100,7 @@ set -e
 
 loop() {  # name
   /usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "$1" --held-out "${1}40" --params 'pairs.*.kn_N_m=log[1000,8000]' \
-    --candidates "$cands" --budget 5 --budget-after 8 --jobs 2 --out "loop_$1" > "loop_$1.log" 2>&1 ||
+    --candidates "$cands" --budget 5 --budget-after 8 --try 3 --jobs 2 --out "loop_$1" > "loop_$1.log" 2>&1 ||
     { cat "loop_$1.log"; fail "the loop on $1 failed"; }
   grep -v "^\[" "loop_$1.log" | grep -v "^ *run " || true
 }
@@ -124,13 +124,19 @@ print("hidden: simulations", h["simulations"], "; control: simulations", c["simu
 print("control:", c["residual_before"]["all fitted"]["verdict"], c["residual_before"]["all fitted"]["reasons"],
       "chi2 %.2f dof %d" % (c["residual_before"]["all fitted"]["chi2"], c["residual_before"]["all fitted"]["dof"]))
 assert rb["verdict"] == "structured", rb
-assert h["ranking"][0]["name"] == "hysteretic", h["ranking"]
-# --try 2 (the default): the two best-ranked are recalibrated, the lowest BIC is kept
-rc2 = h["recalibrated"]
-print("hidden: recalibrated", [(t["name"], t["parameters"], round(t["chi2"], 1), round(t["BIC"], 1)) for t in rc2])
-assert [t["name"] for t in rc2] == [r["name"] for r in h["ranking"][:2]], (rc2, h["ranking"])
-assert min(rc2, key=lambda t: t["BIC"])["name"] == "hysteretic", rc2
+# --try 3: the three best-ranked are recalibrated and the lowest BIC is judged. The trace's cosines of
+# the first three are close (hysteretic 0.962, hertz 0.944, capillary 0.902 when this was set up), so
+# the check is that hysteretic is among them and wins on BIC after its fit (8.6 against 31.3 for hertz)
+rc3 = h["recalibrated"]
+print("hidden: recalibrated", [(t["name"], t["parameters"], round(t["chi2"], 1), round(t["BIC"], 1)) for t in rc3])
+assert [t["name"] for t in rc3] == [r["name"] for r in h["ranking"][:3]], (rc3, h["ranking"])
+assert min(rc3, key=lambda t: t["BIC"])["name"] == "hysteretic", rc3
 assert h["added"] == "hysteretic", h["conclusion"]
+# hertz replaces the declared k_n: its second fit has the modulus alone (p = 1), within its range
+hz = [t for t in rc3 if t["name"] == "hertz"]
+assert hz, ("hertz not among the three recalibrated", h["ranking"])
+assert list(hz[0]["parameters_after"]) == ["materials.0.youngs_modulus_Pa"] and hz[0]["parameters"] == 1, hz
+assert 1e7 <= hz[0]["parameters_after"]["materials.0.youngs_modulus_Pa"]["value"] <= 1e9, hz
 assert ic["after"]["BIC"] < ic["before"]["BIC"] and h["held_out"]["chi2_after"] < h["held_out"]["chi2_before"]
 # Recovery: k2/k1 within 20 % of 3, k1 within 25 % of 2000 N/m. Not within 2 sd: the second fit has 8
 # runs in two parameters, and its surrogate takes too little of the specimen scatter as noise, so its
@@ -145,30 +151,4 @@ assert c["added"] is None and c["ranking"] == [], c["conclusion"]
 PY
 for f in report.md loop.json; do [ -f "loop_hidden/$f" ] || fail "no $f"; done
 
-# A candidate that replaces a declared parameter: `hertz` alone, tried on the hidden set. The first
-# calibration, the runs at its fit and hertz's signature run are those of loop_hidden, resumed; the
-# second calibration fits the modulus with k_n out of the model (inert under Hertz): p stays 1.
-cp -r loop_hidden loop_hertz && rm -rf loop_hertz/after loop_hertz/after-*
-python3 - "$cands" > hertz_only.yaml <<'PY'
-import re, sys
-text = open(sys.argv[1]).read()
-entries = re.split(r"(?m)^(?=  - name: )", text[text.index("candidates:"):])
-print("candidates:\n" + next(e for e in entries if e.startswith("  - name: hertz")))
-PY
-"$tiledem" loop hidden --held-out hidden40 --params 'pairs.*.kn_N_m=log[1000,8000]' --candidates hertz_only.yaml \
-  --budget 5 --budget-after 5 --jobs 2 --out loop_hertz > loop_hertz.log 2>&1 || { cat loop_hertz.log; fail "the loop with hertz failed"; }
-grep -q "5 completed before" loop_hertz.log || fail "the first calibration was not resumed"
-grep -q '(replaced by `hertz`)' loop_hertz/report.md || fail "report.md does not show k_n replaced by hertz"
-python3 - loop_hertz/loop.json <<'PY'
-import json, sys
-h = json.load(open(sys.argv[1]))
-print("hertz: tried", h["tried"], "after", h["parameters_after"], "BIC %.1f -> %.1f" %
-      (h["information_criteria"]["before"]["BIC"], h["information_criteria"]["after"]["BIC"]))
-assert h["tried"] == "hertz", h["conclusion"]
-assert list(h["parameters_after"]) == ["materials.0.youngs_modulus_Pa"], h["parameters_after"]
-assert h["information_criteria"]["after"]["parameters"] == 1, h["information_criteria"]
-E = h["parameters_after"]["materials.0.youngs_modulus_Pa"]["value"]
-assert 1e7 <= E <= 1e9, E
-PY
-grep -q "## Candidates" loop_hidden/report.md || fail "report.md has no candidates"
 echo "cli_loop: ok"

@@ -1,0 +1,81 @@
+#!/bin/bash
+# `tiledem loop` on a second undeclared effect: capillary cohesion in a repose heap.
+# Truth: tiledem itself, tests/inputs/repose_pour.yaml (500 granules of 1.6-2.4 mm poured onto a floor)
+# with pendular liquid bridges (capillary slot: water, gamma 0.072 N/m, V = 4.2e-12 m^3, wetting angle
+# 80 deg: a bridge about 1.1 times a granule's weight in contact). Datasets: five metrics of the heap
+# (the side-view angle, the 3-D surface fit's angle, height, base radius, mean coordination number);
+# held out: the same at 800 granules. Noise: none added: a truth run is one specimen, and its seed
+# scatter is the noise. Stated uncertainties about twice the seed-to-seed sd of the declared model over
+# three seeds (7, 8, 9 at mu_r 0.19: angle 21.34/21.09/20.87 deg, sd 0.24; surface angle sd 0.30 deg;
+# height 7.26/7.93/8.13 mm, sd 0.45 mm; base radius sd 0.1 mm; coordination 2.83/2.96/2.68, sd 0.14).
+# The declared model calibrates the rolling friction mu_r alone (what the paper fits to the repose angle).
+#  - cap: the residual must be structured; of the candidates that match, the --try 2 best are
+#    recalibrated and capillary must win on BIC and be added (BIC and the held-out chi^2 fall), with the
+#    wetting angle recovered within 6 deg of 80 (2 sd of the fit's 3.0 deg when this was set up). The
+#    trace alone ranked the hysteretic contact first (cosine 0.724 against 0.699): the steeper heap and
+#    the smaller base are what a larger mu_r cannot give at once, and both candidates give them; the
+#    coordination number (3.45 with bridges against 2.6-2.8 without) is what the second fits tell apart.
+#  - ctl: the declared model itself (mu_r 0.5, no bridges): random within the uncertainty, nothing added.
+# Usage: cli_loop_repose.sh PATH/TO/tiledem REPO_ROOT
+set -euo pipefail
+tiledem=$(realpath "$1")
+repo=$(realpath "$2")
+if [ -n "${CLI_LOOP_KEEP:-}" ]; then tmp=$CLI_LOOP_KEEP; mkdir -p "$tmp"; else tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT; fi
+cd "$tmp"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+export OMP_NUM_THREADS=1
+
+cp "$repo/tests/inputs/repose_pour.yaml" pour.yaml
+cap=(--set contact.cohesion=capillary --set 'pairs.*.surface_tension_N_m=0.072' --set 'pairs.*.liquid_volume_m3=4.2e-12'
+     --set 'pairs.*.contact_angle_deg=80')
+truth() {  # name, --set ...
+  local n=$1; shift
+  "$tiledem" run pour.yaml "$@" --out "truth_$n" --threads 1 --no-plots > "truth_$n.log" 2>&1 ||
+    { cat "truth_$n.log"; fail "the truth run $n failed"; }
+}
+truth cap "${cap[@]}" & truth cap800 "${cap[@]}" --set sources.0.count=800 & wait
+truth ctl --set pairs.0.rolling_friction=0.5 & truth ctl800 --set pairs.0.rolling_friction=0.5 --set sources.0.count=800 & wait
+
+dataset() {  # folder, truth folder, extra override
+  mkdir -p "$1"
+  python3 - "$2/summary.json" "$1" "$3" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))["metrics"]
+unc = {"repose_deg": (0.5, "deg"), "repose_surface_deg": (0.6, "deg"), "repose_height_m": (0.0008, "m"),
+       "repose_base_radius_m": (0.0003, "m"), "mean_coordination": (0.25, "1")}
+lines = ["source: made by tiledem run tests/inputs/repose_pour.yaml (" + sys.argv[1] + "; tests/scripts/cli_loop_repose.sh)",
+         "case: ../pour.yaml", "set: [" + sys.argv[3] + "]", "observables:"]
+for k, (u, unit) in unc.items():
+    lines.append(f"  - {{metric: {k}, value: {m[k]!r}, uncertainty: {u}, unit: '{unit}'}}")
+open(sys.argv[2] + "/dataset.yaml", "w").write("\n".join(lines) + "\n")
+PY
+}
+dataset cap truth_cap ""
+dataset cap800 truth_cap800 "'sources.0.count=800'"
+dataset ctl truth_ctl ""
+dataset ctl800 truth_ctl800 "'sources.0.count=800'"
+
+loop() {  # name
+  /usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "$1" --held-out "${1}800" --params 'pairs.0.rolling_friction=[0.05,1.5]' \
+    --candidates "$repo/tests/inputs/repose_candidates.yaml" --budget 5 --budget-after 8 --try 2 --jobs 2 --out "loop_$1" \
+    > "loop_$1.log" 2>&1 || { cat "loop_$1.log"; fail "the loop on $1 failed"; }
+  grep -E "^(residual|loop):|cosine|after its fit" "loop_$1.log" || true
+}
+loop cap
+loop ctl
+python3 - loop_cap/loop.json loop_ctl/loop.json <<'PY'
+import json, sys
+h, c = (json.load(open(p)) for p in sys.argv[1:3])
+print("cap: ranking", [(r["name"], round(r["cosine"], 3)) for r in h["ranking"]])
+print("cap: recalibrated", [(t["name"], round(t["chi2"], 2), round(t["BIC"], 2)) for t in h["recalibrated"]])
+print("cap: after", h["parameters_after"], "; simulations", h["simulations"], "; control", c["simulations"])
+assert h["residual_before"]["all fitted"]["verdict"] == "structured", h["residual_before"]
+assert h["added"] == "capillary", h["conclusion"]
+ic = h["information_criteria"]
+assert ic["after"]["BIC"] < ic["before"]["BIC"] and h["held_out"]["chi2_after"] < h["held_out"]["chi2_before"]
+theta = h["parameters_after"]["pairs.*.contact_angle_deg"]["value"]
+assert abs(theta - 80) < 6, theta
+assert c["residual_before"]["all fitted"]["verdict"].startswith("random"), c["residual_before"]
+assert c["added"] is None and c["ranking"] == [], c["conclusion"]
+PY
+echo "cli_loop_repose: ok"
