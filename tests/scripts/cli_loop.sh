@@ -16,14 +16,8 @@
 #  - control: the residual must be random within the uncertainty and nothing added (no trace run).
 # Bad input (a candidate key the case refuses) exits 2 before anything runs.
 # Usage: cli_loop.sh PATH/TO/tiledem REPO_ROOT
-set -euo pipefail
-tiledem=$(realpath "$1")
-repo=$(realpath "$2")
 # CLI_LOOP_KEEP=DIR: work in DIR and keep it (to read the reports)
-if [ -n "${CLI_LOOP_KEEP:-}" ]; then tmp=$CLI_LOOP_KEEP; mkdir -p "$tmp"; else tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT; fi
-cd "$tmp"
-fail() { echo "FAIL: $*" >&2; exit 1; }
-export OMP_NUM_THREADS=1
+source "$(dirname "$0")/lib/loop_setup.sh"
 
 cp "$repo/tests/inputs/small_press.yaml" press.yaml
 cands="$repo/assets/candidates/compression.yaml"

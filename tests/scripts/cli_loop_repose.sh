@@ -17,13 +17,8 @@
 #    coordination number (3.45 with bridges against 2.6-2.8 without) is what the second fits tell apart.
 #  - ctl: the declared model itself (mu_r 0.5, no bridges): random within the uncertainty, nothing added.
 # Usage: cli_loop_repose.sh PATH/TO/tiledem REPO_ROOT
-set -euo pipefail
-tiledem=$(realpath "$1")
-repo=$(realpath "$2")
-if [ -n "${CLI_LOOP_KEEP:-}" ]; then tmp=$CLI_LOOP_KEEP; mkdir -p "$tmp"; else tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT; fi
-cd "$tmp"
-fail() { echo "FAIL: $*" >&2; exit 1; }
-export OMP_NUM_THREADS=1
+# CLI_LOOP_KEEP=DIR: work in DIR and keep it (to read the reports)
+source "$(dirname "$0")/lib/loop_setup.sh"
 
 cp "$repo/tests/inputs/repose_pour.yaml" pour.yaml
 cap=(--set contact.cohesion=capillary --set 'pairs.*.surface_tension_N_m=0.072' --set 'pairs.*.liquid_volume_m3=4.2e-12'

@@ -1,0 +1,10 @@
+# Sourced by the loop scripts (tests/scripts/cli_loop*.sh) with their arguments: PATH/TO/tiledem REPO_ROOT.
+# Sets $tiledem and $repo, works in a fresh temporary folder (CLI_LOOP_KEEP=DIR: in DIR, kept, to read
+# the reports), defines fail(), and runs the simulations on one thread each.
+set -euo pipefail
+tiledem=$(realpath "$1")
+repo=$(realpath "$2")
+if [ -n "${CLI_LOOP_KEEP:-}" ]; then tmp=$CLI_LOOP_KEEP; mkdir -p "$tmp"; else tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT; fi
+cd "$tmp"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+export OMP_NUM_THREADS=1
