@@ -141,7 +141,14 @@ class Engine {
 
  private:
   void rebuild();
-  void integrate_first(double& max_disp2);
+  // What integrate_first measures of the displacements u since the last list build, m.
+  struct Displacements {
+    double max2 = 0;  // max |u|^2, m^2
+    Vec3 lo, hi;      // per-component min and max of u (0 without a build)
+  };
+  void integrate_first(Displacements& out);
+  bool rebuild_needed(const Displacements& d) const;
+  void update_build_box();
   void pair_forces();
   void wall_forces_and_kick();
   template <class K> void pair_forces_t();
@@ -149,7 +156,6 @@ class Engine {
   void final_kick();
   void update_wall_candidates();
   void check_blowup();
-  double wall_displacement() const;
 
   ContactModel model_;
   EngineSettings s_;
@@ -166,6 +172,7 @@ class Engine {
   std::vector<SlabBuffers> slab_bufs_;
   std::vector<F3> x_build_;                     // positions at the last list build
   std::vector<RigidState> wall_build_;          // wall poses at the last list build
+  Vec3 xb_lo_, xb_hi_;                          // bounding box of x_build_, m
   std::vector<std::int32_t> wall_row_, wall_cand_;  // CSR: candidate walls of each granule
   // Granule-wall contact history, in fixed chunks of granules (deterministic, thread-count free).
   struct WallContacts {
