@@ -1,5 +1,5 @@
 # Candidate effects for `tiledem loop` on the short repose pour (tests/inputs/repose_pour.yaml, 1.6-2.4 mm
-# granules, not coarse-grained), used by tests/scripts/cli_loop_repose.sh. The lab case's own candidates
+# granules, not coarse-grained), used by tools/loop/repose_capillary.sh. The lab case's own candidates
 # would carry the real granules' values; these are for the 2 mm granules of the test.
 candidates:
   # Pendular liquid bridges (Willett et al. 2000 force, Lian et al. 1993 rupture distance). The liquid

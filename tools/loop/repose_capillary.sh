@@ -16,9 +16,12 @@
 #    the smaller base are what a larger mu_r cannot give at once, and both candidates give them; the
 #    coordination number (3.45 with bridges against 2.6-2.8 without) is what the second fits tell apart.
 #  - ctl: the declared model itself (mu_r 0.5, no bridges): random within the uncertainty, nothing added.
-# Usage: cli_loop_repose.sh PATH/TO/tiledem REPO_ROOT
+# Not in the suite: its outcome depends on the specimen (docs/loop.md, "liquid bridges hidden in a repose
+# heap": on one set of trajectories it names capillary and recovers theta, on another, the same physics
+# with round-off-different trajectories, the residual is structured but no candidate matches).
+# Usage: tools/loop/repose_capillary.sh build/src/tiledem .   (about 4 minutes on 2 cores)
 # CLI_LOOP_KEEP=DIR: work in DIR and keep it (to read the reports)
-source "$(dirname "$0")/lib/loop_setup.sh"
+source "$(dirname "$0")/../../tests/scripts/lib/loop_setup.sh"
 
 cp "$repo/tests/inputs/repose_pour.yaml" pour.yaml
 cap=(--set contact.cohesion=capillary --set 'pairs.*.surface_tension_N_m=0.072' --set 'pairs.*.liquid_volume_m3=4.2e-12'
@@ -38,7 +41,7 @@ import json, sys
 m = json.load(open(sys.argv[1]))["metrics"]
 unc = {"repose_deg": (0.5, "deg"), "repose_surface_deg": (0.6, "deg"), "repose_height_m": (0.0008, "m"),
        "repose_base_radius_m": (0.0003, "m"), "mean_coordination": (0.25, "1")}
-lines = ["source: made by tiledem run tests/inputs/repose_pour.yaml (" + sys.argv[1] + "; tests/scripts/cli_loop_repose.sh)",
+lines = ["source: made by tiledem run tests/inputs/repose_pour.yaml (" + sys.argv[1] + "; tools/loop/repose_capillary.sh)",
          "case: ../pour.yaml", "set: [" + sys.argv[3] + "]", "observables:"]
 for k, (u, unit) in unc.items():
     lines.append(f"  - {{metric: {k}, value: {m[k]!r}, uncertainty: {u}, unit: '{unit}'}}")
@@ -73,4 +76,4 @@ assert abs(theta - 80) < 6, theta
 assert c["residual_before"]["all fitted"]["verdict"].startswith("random"), c["residual_before"]
 assert c["added"] is None and c["ranking"] == [], c["conclusion"]
 PY
-echo "cli_loop_repose: ok"
+echo "repose_capillary: ok"
