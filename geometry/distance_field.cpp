@@ -526,8 +526,10 @@ struct DistanceField::Impl {
   const ConstAccessor& accessor() const;
   // Trilinear value and index-space gradient at index-space point (x, y, z); false when any of the
   // eight stencil voxels is inactive (outside the band); `clamped` then gets the nearest voxel's value.
+  // With `cell`: the 8 values from it when (x, y, z) lies in its cell, and the cell read left in it.
   bool interpolate(const ConstAccessor& acc, double x, double y, double z, double& value, double g[3],
-                   double& clamped) const;
+                   double& clamped, SdfCell* cell = nullptr) const;
+  bool sample(const Vec3& p_body, double& phi_m, Vec3& normal, SdfCell* cell) const;
   void finish_setup(const SdfOptions& o) {
     opt = o;
     h = o.voxel_m;
@@ -564,7 +566,7 @@ const ConstAccessor& DistanceField::Impl::accessor() const {
 }
 
 bool DistanceField::Impl::interpolate(const ConstAccessor& acc, double x, double y, double z,
-                                      double& value, double g[3], double& clamped) const {
+                                      double& value, double g[3], double& clamped, SdfCell* cell) const {
   // Cell and position in it (voxel centres at integer index coordinates)
   const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
   constexpr double kMaxIndex = 1e9;  // beyond the int32 index space: certainly outside the band
@@ -581,8 +583,11 @@ bool DistanceField::Impl::interpolate(const ConstAccessor& acc, double x, double
   bool all_on = true;
   using Leaf = FloatTree::LeafNodeType;
   const bool one_leaf = (ijk.x() & 7) != 7 && (ijk.y() & 7) != 7 && (ijk.z() & 7) != 7;
-  const Leaf* leaf = acc.probeConstLeaf(ijk);
-  if (one_leaf && !leaf) {
+  const bool cached = cell && cell->valid && cell->i == ijk.x() && cell->j == ijk.y() && cell->k == ijk.z();
+  const Leaf* leaf = cached ? nullptr : acc.probeConstLeaf(ijk);
+  if (cached) {
+    std::memcpy(c, cell->c, sizeof c);  // the caller's copy of this cell (all active)
+  } else if (one_leaf && !leaf) {
     // The cell lies in one 8^3 block that has no leaf: a tile (or the background) covers all eight
     // voxels with one value and one state. Outside the band (the common case for a granule far from
     // the wall) this is the answer with a single probe instead of eight tree walks.
@@ -636,6 +641,12 @@ bool DistanceField::Impl::interpolate(const ConstAccessor& acc, double x, double
     clamped = acc.getValue(openvdb::Coord(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)),
                                           static_cast<int>(std::lround(z))));
     return false;
+  }
+  if (cell && !cached) {
+    cell->i = ijk.x(), cell->j = ijk.y(), cell->k = ijk.z();
+    cell->valid = 1;
+    static_assert(sizeof cell->c == sizeof c, "8 floats");
+    std::memcpy(cell->c, c, sizeof c);
   }
 
   // Trilinear value (BoxSampler::trilinearInterpolation) and its exact derivative in index units
@@ -829,13 +840,21 @@ std::shared_ptr<const DistanceField> DistanceField::build_or_load(const TriMesh&
 // ---- Sampling ------------------------------------------------------------------------------------
 
 bool DistanceField::sample(const Vec3& p_body, double& phi_m, Vec3& normal) const {
-  const Impl& im = *impl_;
+  return impl_->sample(p_body, phi_m, normal, nullptr);
+}
+
+bool DistanceField::sample(const Vec3& p_body, double& phi_m, Vec3& normal, SdfCell& cell) const {
+  return impl_->sample(p_body, phi_m, normal, &cell);
+}
+
+bool DistanceField::Impl::sample(const Vec3& p_body, double& phi_m, Vec3& normal, SdfCell* cell) const {
+  const Impl& im = *this;
   const ConstAccessor& acc = im.accessor();
   const double x = p_body.x * im.inv_h, y = p_body.y * im.inv_h, z = p_body.z * im.inv_h;
 
   // Value and gradient of the trilinear interpolant
   double value, g[3], clamped = 0;
-  if (!im.interpolate(acc, x, y, z, value, g, clamped)) {
+  if (!im.interpolate(acc, x, y, z, value, g, clamped, cell)) {
     phi_m = clamped;
     normal = Vec3{};
     return false;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "mesh.h"
+#include "sdf_cell.h"
 #include "vec3.h"
 
 namespace tiledem {
@@ -108,6 +109,12 @@ class DistanceField {
   // mid-way inside a thin plate); then `phi_m` holds the clamped value (+band outside, -band inside the
   // solid) and `normal` is zero. Thread-safe, lock-free; one cached OpenVDB accessor per thread per field.
   bool sample(const Vec3& p_body, double& phi_m, Vec3& normal) const;
+  // The same, reading the 8 voxel values from `cell` when p_body lies in the cell it holds, and leaving
+  // there the cell this sample read (when all its voxels are active). The values are the same floats
+  // as the tree's, so the result is the same bit for bit; a point that stays in one cell (a granule
+  // creeps 1e-4 of a voxel per step) is then answered without touching the tree (a 42 MiB field does
+  // not stay in the cache between steps). `cell` must have come from this field (or be fresh).
+  bool sample(const Vec3& p_body, double& phi_m, Vec3& normal, SdfCell& cell) const;
 
   double voxel_size() const;         // voxel edge, m
   // Distance from the surface (m) within which sample() is guaranteed to succeed on the open side:

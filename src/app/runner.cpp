@@ -949,6 +949,11 @@ void Runner::Impl::print_timers(double loop_wall) const {
        << line("pair", tm.pair) << "\n"
        << line("wall", tm.wall) << "\n"
        << line("other", std::max(0.0, loop_wall - sum)) << "   (insertion, outputs, checkpoints)\n";
+  if (eng->wall_queries() > 0)
+    *log << "Wall candidates: " << eng->wall_queries() << " queries in the contact loop, "
+         << eng->wall_queries_skipped() << " answered without a sample ("
+         << fmt("%.1f", 100.0 * (double)eng->wall_queries_skipped() / (double)eng->wall_queries()) << " %); "
+         << eng->build_wall_queries() << " at the list builds (every granule against every wall)\n";
 }
 
 // ---- Runner ------------------------------------------------------------------------------------------

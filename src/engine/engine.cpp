@@ -279,6 +279,7 @@ void Engine::update_wall_candidates() {
   const double range = s_.skin + model_.range();
   const int nw = (int)walls_.size();
   wall_row_.assign(n + 1, 0);
+  wall_memo_stale_ = true;
   // Up to 64 walls: one query per granule and wall, the hits kept as a bit mask (a mesh wall's query
   // is a distance-field lookup, the dearest part of a list build in a die); more walls: two passes,
   // one to count and one to fill.
@@ -296,6 +297,7 @@ void Engine::update_wall_candidates() {
     wall_row_[i + 1] = c;
     if (nw <= 64) hits[i] = h;
   }
+  build_queries_ += n * nw;
   for (std::int64_t i = 0; i < n; ++i) wall_row_[i + 1] += wall_row_[i];
   wall_cand_.resize(wall_row_[n]);
 #pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
@@ -466,7 +468,15 @@ void Engine::wall_forces_t() {
   const double dt = s_.dt, hdt = 0.5 * s_.dt;
   std::vector<int> wmat(nw);
   for (int w = 0; w < nw; ++w) wmat[w] = walls_[w]->material();
-#pragma omp parallel for schedule(static) if (p_.size() >= kParallelMin)
+  // One memo per candidate, afresh after every list build (the candidates are new)
+  if (wall_memo_stale_ || wall_memo_.size() != wall_cand_.size()) {
+    wall_memo_.assign(wall_cand_.size(), WallMemo{});
+    wall_memo_stale_ = false;
+  }
+  WallMemo* memo = wall_memo_.data();
+  const bool skip = s_.skip_far_wall_samples;
+  std::int64_t queries = 0, skipped = 0;
+#pragma omp parallel for schedule(static) reduction(+ : queries, skipped) if (p_.size() >= kParallelMin)
   for (std::int64_t c = 0; c < nchunk; ++c) {
     WallContacts& cur = wc_cur_[c];
     const WallContacts& prev = wc_prev_[c];
@@ -484,7 +494,13 @@ void Engine::wall_forces_t() {
         SurfacePoint sp;
         const PairCoeffs& cw = model_.coeffs(p_.material[i], wmat[w]);
         const double reach = K::beyond_contact ? cw.range_m : 0.0;  // act at gaps below this, m
-        if (!walls_[w]->query(p_.x[i], p_.radius[i], reach, sp) || !(sp.gap < reach)) continue;
+        // A skipped sample (the wall's bound says no contact) gives what the query gives: nothing
+        bool hit, was_skipped = false;
+        if (skip) hit = walls_[w]->query_memo(p_.x[i], p_.radius[i], reach, sp, memo[k], was_skipped);
+        else hit = walls_[w]->query(p_.x[i], p_.radius[i], reach, sp);
+        ++queries;
+        skipped += was_skipped;
+        if (!hit || !(sp.gap < reach)) continue;
         double h[H > 0 ? H : 1] = {};
         while (cursor < prev.granule.size() &&
                (prev.granule[cursor] < i || (prev.granule[cursor] == i && prev.wall[cursor] < w)))
@@ -533,6 +549,8 @@ void Engine::wall_forces_t() {
     }
   }
   wc_cur_.swap(wc_prev_);
+  wall_queries_ += queries;
+  wall_skipped_ += skipped;
   // Wall totals, summed over chunks in order (thread-count independent)
   crossed_.assign(nw, 0);
   crossed_first_.assign(nw, -1);
@@ -609,7 +627,8 @@ double estimate_engine_memory_bytes(double granules, int hist_size, double pairs
 
 std::size_t Engine::memory_bytes() const {
   std::size_t b = p_.memory_bytes() + nl_.memory_bytes() + x_build_.capacity() * sizeof(F3) +
-                  (wall_row_.capacity() + wall_cand_.capacity()) * sizeof(std::int32_t);
+                  (wall_row_.capacity() + wall_cand_.capacity()) * sizeof(std::int32_t) +
+                  wall_memo_.capacity() * sizeof(WallMemo);
   for (const SlabBuffers& sb : slab_bufs_)
     for (int q = 0; q < 2; ++q)
       b += (sb.f[q].capacity() + sb.t[q].capacity()) * sizeof(Vec3) + sb.z[q].capacity() * sizeof(std::int32_t);

@@ -31,6 +31,9 @@ struct EngineSettings {
                                          // (settling only; 0 for physics)
   Vec3 domain_lo{-1, -1, -1};            // granules outside [domain_lo, domain_hi] are removed, m
   Vec3 domain_hi{1, 1, 1};
+  // Let walls skip the sample of a wall candidate that provably cannot touch (Wall::query_memo; mesh
+  // walls). The results are the same either way (bit for bit); off for tests that compare.
+  bool skip_far_wall_samples = true;
 };
 
 // Coordination numbers of the last step.
@@ -124,6 +127,12 @@ class Engine {
   std::int64_t crossed(int w) const { return w < (int)crossed_.size() ? crossed_[w] : 0; }
   std::int64_t crossed_granule(int w) const { return w < (int)crossed_first_.size() ? crossed_first_[w] : -1; }
   std::size_t contacts() const { return touching_; }  // touching granule pairs at the last step
+  // Wall-candidate queries of the contact loop since the engine was made, and how many of them the
+  // walls answered without sampling their shape (Wall::query_memo).
+  std::int64_t wall_queries() const { return wall_queries_; }
+  std::int64_t wall_queries_skipped() const { return wall_skipped_; }
+  // The list builds' candidate queries (every granule against every wall, none skipped).
+  std::int64_t build_wall_queries() const { return build_queries_; }
   std::size_t memory_bytes() const;
   const EngineTimers& timers() const { return timers_; }
   const NeighbourList& neighbours() const { return nl_; }
@@ -167,6 +176,8 @@ class Engine {
   std::vector<F3> x_build_;                     // positions at the last list build
   std::vector<RigidState> wall_build_;          // wall poses at the last list build
   std::vector<std::int32_t> wall_row_, wall_cand_;  // CSR: candidate walls of each granule
+  std::vector<WallMemo> wall_memo_;             // per candidate: what its last query left (query_memo)
+  bool wall_memo_stale_ = true;                 // the candidates changed: start the memos afresh
   // Granule-wall contact history, in fixed chunks of granules (deterministic, thread-count free).
   struct WallContacts {
     std::vector<std::int32_t> granule;
@@ -191,6 +202,7 @@ class Engine {
   std::int64_t removed_ = 0;
   std::vector<std::int64_t> crossed_, crossed_first_;  // per wall, at the last step (see crossed())
   std::size_t touching_ = 0;
+  std::int64_t wall_queries_ = 0, wall_skipped_ = 0, build_queries_ = 0;
   bool dirty_ = true;
   int single_granule_material_ = -1;  // the material of every granule, or -1 (set at list builds)
   EngineTimers timers_;

@@ -6,12 +6,14 @@
 // (set_load); a motion reads that load at the next step. Case-file keys and frames: docs/walls.md.
 #pragma once
 #include <iosfwd>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "motion.h"
+#include "sdf_cell.h"
 #include "vec3.h"
 
 namespace tiledem {
@@ -22,6 +24,18 @@ struct SurfacePoint {
   Vec3 normal;      // unit normal at the contact, pointing from the wall towards the granule centre
   Vec3 point;       // contact point on the wall surface, m
   Vec3 velocity;    // velocity of the wall material at `point`, m/s
+};
+
+// What a wall query leaves for the next step of the same granule and wall (Wall::query_memo): a lower
+// bound on the distance from the granule centre to the wall surface and the body-frame centre it holds
+// at, and for a distance-field wall the interpolation cell the last sample read. The engine keeps one
+// per wall candidate (one cache line, read in order) and starts it afresh at every list build.
+struct alignas(64) WallMemo {
+  SdfCell cell;                  // MeshWall: the cell of the last sample (geometry/sdf_cell.h)
+  float bx = 0, by = 0, bz = 0;  // the centre in the wall's body frame at the last sample (float), m
+  // Distance from (bx, by, bz) to the surface, at least (m): the sampled distance less the float
+  // rounding of the stored centre, rounded down; -inf: no bound (no sample yet, contact, or no sample)
+  float dist = -std::numeric_limits<float>::infinity();
 };
 
 // What a wall motion sees at one step.
@@ -87,6 +101,20 @@ class Wall {
   // Nearest surface point to a granule of radius `r` (m) centred at `c` (world frame, m), at the pose
   // of the last set_time(). Returns false when the gap exceeds `range` (m). Thread-safe.
   virtual bool query(const Vec3& c, double r, double range, SurfacePoint& out) const = 0;
+  // query() for a granule the engine asks about at every step (a wall candidate), with `memo` kept by
+  // the caller for this granule and wall between calls (start it as WallMemo{}). The answer and `out`
+  // are those of query(); a wall whose distance is Lipschitz in the body-frame position may give the
+  // answer "no contact" without sampling its shape, when the centre has moved too little since a
+  // sample that found it far from the wall (then `skipped` is true; `out` is left as it was). The
+  // default: query() every time. MeshWall skips (its bound: mesh_wall.h). Planes and cylinders give
+  // exact distances, 1-Lipschitz, so the same skip would be exact for them too, but their query is a
+  // dot product or two, cheaper than the check: they keep the default.
+  virtual bool query_memo(const Vec3& c, double r, double range, SurfacePoint& out, WallMemo& memo,
+                          bool& skipped) const {
+    (void)memo;
+    skipped = false;
+    return query(c, r, range, out);
+  }
 
   // ---- Identity ----
   const std::string& name() const { return name_; }

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "engine.h"
+#include "motion_profiles.h"
 
 namespace tiledem::test {
 
@@ -36,6 +37,22 @@ inline ContactLawConfig law(RollingLaw r = RollingLaw::none, TangentialLaw t = T
   l.tangential = t;
   return l;
 }
+
+// Constant-velocity translation from a start pose: x(t) = x0 + u t.
+class Translation : public MotionProfile {
+ public:
+  Translation(Vec3 x0, Vec3 u) : x0_(x0), u_(u) {}
+  RigidState at(double t) const override {
+    RigidState s;
+    s.position = x0_ + u_ * t;
+    s.velocity = u_;
+    return s;
+  }
+  double max_speed() const override { return norm(u_); }
+
+ private:
+  Vec3 x0_, u_;
+};
 
 inline double sphere_mass(double r, double rho) { return rho * 4.0 / 3.0 * M_PI * r * r * r; }
 

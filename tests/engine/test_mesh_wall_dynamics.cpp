@@ -17,22 +17,6 @@ namespace {
 
 const double kR = 0.5e-3, kRho = 2000, kKn = 1e4, kG = 9.81;
 
-// Constant-velocity translation from a start pose: x(t) = x0 + u t.
-class Translation : public MotionProfile {
- public:
-  Translation(Vec3 x0, Vec3 u) : x0_(x0), u_(u) {}
-  RigidState at(double t) const override {
-    RigidState s;
-    s.position = x0_ + u_ * t;
-    s.velocity = u_;
-    return s;
-  }
-  double max_speed() const override { return norm(u_); }
-
- private:
-  Vec3 x0_, u_;
-};
-
 // A 20 x 20 x 5 mm plate with its top face at z = 0, voxel r/4.
 std::shared_ptr<const DistanceField> plate_field() {
   FlatPlateParams p;
