@@ -23,27 +23,20 @@ cp "$repo/tests/inputs/small_press.yaml" press.yaml
 cands="$repo/assets/candidates/compression.yaml"
 four='walls.1.motion.cycles=4'
 hyst=(--set contact.normal=hysteretic --set 'pairs.*.k2_over_k1=3')
-# A measurement is the mean of three specimens (seeds 1-3; the paper's modulus is the mean of three
-# tests): one specimen of this 300-granule bed alone moved the loop's fits (k2/k1 1.8 or 3.1 between two
-# sets of trajectories that differ only by round-off, the same physics)
 truth() {  # name, extra --set ...
   local n=$1; shift
-  for k in 1 2 3; do
-    "$tiledem" run press.yaml --set "$four" --set 'pairs.*.kn_N_m=2000' "$@" --set seed=$k --out "truth_${n}_s$k" \
-      --threads 1 --no-plots > "truth_${n}_s$k.log" 2>&1 || { cat "truth_${n}_s$k.log"; fail "the truth run $n seed $k failed"; }
-  done
+  "$tiledem" run press.yaml --set "$four" --set 'pairs.*.kn_N_m=2000' "$@" --out "truth_$n" --threads 1 --no-plots \
+    > "truth_$n.log" 2>&1 || { cat "truth_$n.log"; fail "the truth run $n failed"; }
 }
 truth hidden "${hyst[@]}" & truth hidden40 "${hyst[@]}" --set walls.1.motion.target_high_Pa=40000 & wait
 truth control & truth control40 --set walls.1.motion.target_high_Pa=40000 & wait
 
 # A dataset from a truth run: per cycle the two moduli and the irreversible strain, seeded noise
-dataset() {  # folder, truth folders' prefix, extra override, seed
+dataset() {  # folder, truth folder, extra override, seed
   mkdir -p "$1"
-  python3 - "$2" "$1" "$4" <<'PY'
+  python3 - "$2/compression_cycles.csv" "$1" "$4" <<'PY'
 import csv, random, sys
-specimens = [list(csv.DictReader(open(f"{sys.argv[1]}_s{k}/compression_cycles.csv"))) for k in (1, 2, 3)]
-rows = [{c: (r[c] if c == "cycle" else sum(float(s[i][c]) for s in specimens) / 3) for c in r}
-        for i, r in enumerate(specimens[0])]
+rows = list(csv.DictReader(open(sys.argv[1])))
 rng = random.Random(int(sys.argv[3]))
 # (column, noise, uncertainty): the noise added to each value, and the stated standard uncertainty =
 # the noise and the specimen scatter of this 300-granule bed combined: between two runs at k = 2000
@@ -59,7 +52,7 @@ for col, noise, unc in (("modulus_loading_Pa", 0.05, 0.10), ("modulus_unloading_
             f.write(f"{r['cycle']},{v * (1 + noise * rng.gauss(0, 1))!r},{unc * v!r}\n")
 PY
   cat > "$1/dataset.yaml" <<YAML
-source: made by tiledem run tests/inputs/small_press.yaml (${2}_s1-3, the mean of three seeds; tests/scripts/cli_loop.sh), noise 5 % (moduli), 25 % (irreversible strain)
+source: made by tiledem run tests/inputs/small_press.yaml ($2; tests/scripts/cli_loop.sh), noise 5 % (moduli), 25 % (irreversible strain)
 case: ../press.yaml
 set: ['$four'$3]
 observables:
