@@ -220,15 +220,7 @@ struct Runner::Impl {
   std::vector<std::string> observer_names;          // their kinds, for checkpoints
   bool restarted = false;
   double session_wall0 = 0;   // wall clock when run() started the loop, s
-  std::int64_t session_step0 = 0;  // the engine step then
   double stage_wall0 = 0;     // wall clock when the current stage (or its continuation) started, s
-  EngineTimers stage_tm0;     // the engine's section timers then
-  int stage_builds0 = 0;      // and its neighbour-list builds
-  void mark_stage_clock() {
-    stage_wall0 = wall_clock();
-    stage_tm0 = eng->timers();
-    stage_builds0 = eng->neighbours().builds;
-  }
 
   // Messages. While a progress bar shares the terminal they go through it: the bar line is erased,
   // the message printed, and the bar redrawn below it at the next update.
@@ -771,17 +763,6 @@ void Runner::Impl::end_stage(const std::string& reason) {
   if (ss.left_domain > 0)
     say("warning: [" + sc.name + "] " + std::to_string(ss.left_domain) + " granule" + (ss.left_domain == 1 ? "" : "s") +
         " left the domain (`domain.lo_m`, `domain.hi_m`) and were removed: through an opening, or through a wall?");
-  {  // the stage's share of each engine section (this session's part of it), as the run's breakdown
-    const EngineTimers& tm = eng->timers();
-    const double wall_s = wall_clock() - stage_wall0;
-    const std::int64_t steps = eng->steps() - std::max(ctx->stage_step0, session_step0);
-    const int builds = eng->neighbours().builds - stage_builds0;
-    auto pc = [&](double a, double b) { return fmt("%.1f", wall_s > 0 ? 100.0 * (a - b) / wall_s : 0.0); };
-    say("  loop: neighbour " + pc(tm.neighbour, stage_tm0.neighbour) + " %, pair " + pc(tm.pair, stage_tm0.pair) +
-        " %, wall " + pc(tm.wall, stage_tm0.wall) + " %, integrate " + pc(tm.integrate, stage_tm0.integrate) +
-        " % of " + fmt("%.1f", wall_s) + " s; " + std::to_string(builds) + " list builds (" +
-        fmt("%.1f", steps > 0 ? 1000.0 * builds / (double)steps : 0.0) + " per 1000 steps)");
-  }
   stages[static_cast<std::size_t>(stage())]->end(*ctx);
   for (std::size_t w = 0; w < walls.size(); ++w) {
     Wall& wall = *eng->walls()[w];
@@ -795,7 +776,7 @@ void Runner::Impl::end_stage(const std::string& reason) {
   ++stage();
   st.stage_started = false;
   st.stage_wall_before = 0;
-  mark_stage_clock();
+  stage_wall0 = wall_clock();
 }
 
 // The current stage's removals: the totals so far less those of the stages before.
@@ -1005,8 +986,7 @@ RunResult Runner::run() {
   Progress progress(po);
   m.clear_line = progress.is_terminal() && m.log == &std::cout && ::isatty(STDOUT_FILENO);
   m.session_wall0 = wall_clock();
-  m.mark_stage_clock();
-  m.session_step0 = m.eng->steps();
+  m.stage_wall0 = m.session_wall0;
   const double ps0 = m.counters.particle_steps;
   RunContext& ctx = *m.ctx;
 

@@ -119,16 +119,17 @@ void Engine::run(std::int64_t n) {
 void Engine::step() {
   if (!(s_.dt > 0)) throw ConfigError("no time step set");
   double t0 = omp_get_wtime();
-  Displacements d;
-  integrate_first(d);
+  double max_d2 = 0;
+  integrate_first(max_d2);
   time_ += s_.dt;
   ++steps_;
   for (auto& w : walls_) w->set_time(time_);
   double t1 = omp_get_wtime();
   timers_.integrate += t1 - t0;
-  // Rebuild when a pair or a granule-wall contact the lists do not hold could have formed since the
-  // build (NaN positions fail the comparisons and trigger the blow-up check). See rebuild_needed().
-  if (dirty_ || rebuild_needed(d)) rebuild();
+  // Rebuild on the displacement criterion: granule pairs need 2 d_max < skin, granule-wall pairs
+  // d_max + d_wall < skin. NaN positions fail the comparison and trigger the blow-up check.
+  double d = std::sqrt(max_d2);
+  if (dirty_ || !(d <= 0.5 * s_.skin) || !(d + wall_displacement() <= s_.skin)) rebuild();
   double t2 = omp_get_wtime();
   timers_.neighbour += t2 - t1;
   pair_forces();
@@ -138,49 +139,7 @@ void Engine::step() {
   timers_.wall += omp_get_wtime() - t3;
 }
 
-// The lists hold every granule pair whose gap was at most skin + range at the build, and every
-// granule-wall pair whose gap was at most skin + range. Gaps are 1-Lipschitz in the positions, so:
-//
-// Pairs. A pair not listed touches now only if |u_i - u_j| > skin, u the displacements since the
-// build. Both u_i and u_j lie in the bounding box of all displacements, so |u_i - u_j| <= its
-// diagonal; and |u_i - u_j| <= |u_i| + |u_j| <= 2 d_max. The lists stay while min(2 d_max, diagonal)
-// <= skin. The diagonal makes a rigid translation of the whole bed free (a feed shoe carrying its
-// charge), and halves the bound where a stream falls onto a bed at rest (displacements from 0 to
-// the stream's); 2 d_max is the smaller when displacements point every way (sqrt(3) at most).
-//
-// Walls. Wall w moved rigidly since the build: x -> R (x - p_b) + p, p - p_b = a_w, rotation angle
-// theta_w. Its gap at a granule now equals its build-time gap at the granule's position mapped back,
-// T^-1(x_b + u) = x_b + (R^T - I)(x_b - p_b) + R^T (u - a_w), at most theta_w |x_b - p_b| + |u - a_w|
-// from x_b. |u - a_w| <= min(d_max + |a_w|, the bounding box's farthest corner from a_w) (0 for a
-// charge that travels with its wall), and |x_b - p_b| <= the farthest corner of the bounding box of
-// the build positions from p_b (the lever: the granules', not the domain's). The lists stay while
-// that sum is at most skin for every wall.
-bool Engine::rebuild_needed(const Displacements& d) const {
-  const double skin = s_.skin;
-  const double dmax = std::sqrt(d.max2);
-  const double diag = norm(d.hi - d.lo);
-  if (!(std::min(2 * dmax, diag) <= skin)) return true;
-  for (std::size_t k = 0; k < walls_.size() && k < wall_build_.size(); ++k) {
-    const RigidState& now = walls_[k]->state();
-    const RigidState& b = wall_build_[k];
-    const Vec3 a = now.position - b.position;
-    const double theta = quat_angle(now.orientation * b.orientation.conjugate());
-    double lever = 0;
-    if (theta > 0) {
-      Vec3 far;
-      for (int c = 0; c < 3; ++c)
-        far[c] = std::max(std::fabs(xb_lo_[c] - b.position[c]), std::fabs(xb_hi_[c] - b.position[c]));
-      lever = norm(far);
-    }
-    Vec3 corner;
-    for (int c = 0; c < 3; ++c) corner[c] = std::max(std::fabs(d.lo[c] - a[c]), std::fabs(d.hi[c] - a[c]));
-    const double rel = std::min(dmax + norm(a), norm(corner));
-    if (!(rel + theta * lever <= skin)) return true;
-  }
-  return false;
-}
-
-void Engine::integrate_first(Displacements& out) {
+void Engine::integrate_first(double& max_d2) {
   const std::int64_t n = (std::int64_t)p_.size();
   const double dt = s_.dt, hdt = 0.5 * s_.dt;
   const Vec3 g = s_.gravity;
@@ -192,11 +151,8 @@ void Engine::integrate_first(Displacements& out) {
   std::int32_t* zw = p_.wall_contacts.data();
   const F3* xb = x_build_.data();
   const bool have_build = x_build_.size() == p_.size();
-  // max |u|^2 and the per-component bounds of the displacements u since the build: max and min
-  // reductions, exact and so independent of the number of threads
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  double m2 = 0, lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
-#pragma omp parallel for schedule(static) reduction(max : m2, hx, hy, hz) reduction(min : lx, ly, lz) if (p_.size() >= kParallelMin)
+  double m2 = 0;
+#pragma omp parallel for schedule(static) reduction(max : m2) if (p_.size() >= kParallelMin)
   for (std::int64_t i = 0; i < n; ++i) {
     // Half kick and drift (velocity Verlet)
     v[i] += (hdt * im[i]) * f[i];
@@ -210,15 +166,23 @@ void Engine::integrate_first(Displacements& out) {
     if (have_build) {
       double dx = x[i].x - xb[i].x, dy = x[i].y - xb[i].y, dz = x[i].z - xb[i].z;
       double d2 = dx * dx + dy * dy + dz * dz;
-      if (!(d2 <= 1e300)) d2 = inf, dx = dy = dz = inf;  // NaN: fails every bound
+      if (!(d2 <= 1e300)) d2 = std::numeric_limits<double>::infinity();
       m2 = std::max(m2, d2);
-      lx = std::min(lx, dx), ly = std::min(ly, dy), lz = std::min(lz, dz);
-      hx = std::max(hx, dx), hy = std::max(hy, dy), hz = std::max(hz, dz);
     }
   }
-  out.max2 = m2;
-  out.lo = n && have_build ? Vec3{lx, ly, lz} : Vec3{};
-  out.hi = n && have_build ? Vec3{hx, hy, hz} : Vec3{};
+  max_d2 = m2;
+}
+
+double Engine::wall_displacement() const {
+  double lever = norm(s_.domain_hi - s_.domain_lo);
+  double d = 0;
+  for (std::size_t k = 0; k < walls_.size() && k < wall_build_.size(); ++k) {
+    const RigidState& a = walls_[k]->state();
+    const RigidState& b = wall_build_[k];
+    double dw = norm(a.position - b.position) + quat_angle(a.orientation * b.orientation.conjugate()) * lever;
+    d = std::max(d, dw);
+  }
+  return d;
 }
 
 void Engine::check_blowup() {
@@ -266,7 +230,6 @@ void Engine::rebuild() {
   remap_wall_contacts(old_to_new);
   x_build_.resize(p_.size());
   for (std::size_t i = 0; i < p_.size(); ++i) x_build_[i] = {(float)p_.x[i].x, (float)p_.x[i].y, (float)p_.x[i].z};
-  update_build_box();
   wall_build_.clear();
   for (auto& w : walls_) wall_build_.push_back(w->state());
   update_wall_candidates();
@@ -274,16 +237,6 @@ void Engine::rebuild() {
   for (std::int32_t m : p_.material)
     if (m != single_granule_material_) { single_granule_material_ = -1; break; }
   dirty_ = false;
-}
-
-void Engine::update_build_box() {
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  xb_lo_ = {inf, inf, inf}, xb_hi_ = {-inf, -inf, -inf};
-  for (const F3& q : x_build_) {
-    xb_lo_ = {std::min(xb_lo_.x, (double)q.x), std::min(xb_lo_.y, (double)q.y), std::min(xb_lo_.z, (double)q.z)};
-    xb_hi_ = {std::max(xb_hi_.x, (double)q.x), std::max(xb_hi_.y, (double)q.y), std::max(xb_hi_.z, (double)q.z)};
-  }
-  if (x_build_.empty()) xb_lo_ = xb_hi_ = Vec3{};
 }
 
 std::size_t Engine::remove_granules(const std::vector<char>& flag) {

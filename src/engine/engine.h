@@ -150,14 +150,7 @@ class Engine {
 
  private:
   void rebuild();
-  // What integrate_first measures of the displacements u since the last list build, m.
-  struct Displacements {
-    double max2 = 0;  // max |u|^2, m^2
-    Vec3 lo, hi;      // per-component min and max of u (0 without a build)
-  };
-  void integrate_first(Displacements& out);
-  bool rebuild_needed(const Displacements& d) const;
-  void update_build_box();
+  void integrate_first(double& max_disp2);
   void pair_forces();
   void wall_forces_and_kick();
   template <class K> void pair_forces_t();
@@ -165,6 +158,7 @@ class Engine {
   void final_kick();
   void update_wall_candidates();
   void check_blowup();
+  double wall_displacement() const;
 
   ContactModel model_;
   EngineSettings s_;
@@ -181,7 +175,6 @@ class Engine {
   std::vector<SlabBuffers> slab_bufs_;
   std::vector<F3> x_build_;                     // positions at the last list build
   std::vector<RigidState> wall_build_;          // wall poses at the last list build
-  Vec3 xb_lo_, xb_hi_;                          // bounding box of x_build_, m
   std::vector<std::int32_t> wall_row_, wall_cand_;  // CSR: candidate walls of each granule
   std::vector<WallMemo> wall_memo_;             // per candidate: what its last query left (query_memo)
   bool wall_memo_stale_ = true;                 // the candidates changed: start the memos afresh
