@@ -309,6 +309,9 @@ out of the fit. Outputs: DIR/calibration.json, DIR/report.md, DIR/runs.csv, PNGs
                        "recalibrate up to this many of the best-ranked candidates that match (cosine >= 0.5) and "
                        "keep the one with the lowest BIC (default 2; after/, after-NAME/)")
       ->check(positive_number());
+  loop_cmd->add_option("--seeds", lp.seeds,
+                       "case `seed` values: every run of the loop at each, averaged (replicate specimens; default: the case's)")
+      ->delimiter(',');
   loop_cmd->add_option("--jobs", lp.jobs, "runs at once (default 1)")->check(positive_number());
   loop_cmd->add_option("--threads", lp.threads, "OpenMP threads of each run (default 1)")->check(positive_number());
   loop_cmd->add_option("--run-timeout", lp.run_timeout_s, "wall-clock limit of one run, s (default: none)")

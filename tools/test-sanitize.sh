@@ -14,4 +14,6 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_retur
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 # Leaks inside Debian's assimp are not ours to fix (see the file)
 export LSAN_OPTIONS=suppressions=$PWD/../tests/lsan.supp
+# The loop script runs a lighter pipeline here and checks completion, not verdicts (tests/scripts/cli_loop.sh)
+export TILEDEM_SANITIZED=1
 ctest --output-on-failure -j"$(nproc)" --timeout 1800

@@ -118,6 +118,18 @@ ResidualStructure residual_structure(const std::vector<double>& r, const std::ve
   return s;
 }
 
+double pooled_sd_of_mean(const std::vector<std::vector<double>>& groups, std::size_t n) {
+  double ss = 0, dof = 0;
+  for (const std::vector<double>& x : groups) {
+    if (x.size() < 2) continue;
+    double m = 0;
+    for (double v : x) m += v / x.size();
+    for (double v : x) ss += (v - m) * (v - m);
+    dof += x.size() - 1;
+  }
+  return dof > 0 && n > 0 ? std::sqrt(ss / dof / n) : kNaN;
+}
+
 SignatureMatch match_signature(const std::vector<std::vector<double>>& sensitivities, const std::vector<double>& s,
                                const std::vector<double>& r) {
   const int n = static_cast<int>(r.size());
@@ -265,29 +277,73 @@ std::vector<std::string> fitted_settings(const CalResult& c) {
   return s;
 }
 
-// The sensitivities of the fitted channels to the calibration's parameters, per unit of the unit cube,
-// divided by s: least-squares slopes over the calibration's completed runs (a global linear model of
-// each channel across the design; enough to take out what the parameters can mimic).
-std::vector<std::vector<double>> sensitivities(const std::string& dir, const CalResult& c, const std::vector<Dataset>& ds,
-                                               const std::vector<Channel>& ch, const std::vector<double>& s) {
-  const std::size_t p = c.params.size();
-  std::vector<std::vector<double>> out(p, std::vector<double>(ch.size(), 0.0));
+// The completed runs of a calibration (folder `dir`) on the datasets `ds`: where it ran (dataset,
+// design point, the parameters in the unit cube) and the channels it gave.
+struct CalRunValues {
+  std::size_t dataset = 0;
+  int batch = 0, point = 0;
+  std::vector<double> u, values;
+};
+std::vector<CalRunValues> calibration_run_values(const std::string& dir, const CalResult& c, const std::vector<Dataset>& ds) {
+  std::vector<CalRunValues> out;
   std::map<std::string, std::size_t> by_name;
   for (std::size_t i = 0; i < ds.size(); ++i) by_name[ds[i].name] = i;
-  // Per dataset: rows (u, values)
-  std::vector<std::vector<std::pair<std::vector<double>, std::vector<double>>>> rows(ds.size());
   for (const auto& r : c.j.at("simulations").at("list")) {
     if (r.at("status") != "completed" || !by_name.count(r.at("dataset").get<std::string>())) continue;
-    const std::size_t i = by_name[r.at("dataset").get<std::string>()];
+    CalRunValues v;
+    v.dataset = by_name[r.at("dataset").get<std::string>()];
+    v.batch = r.at("batch").get<int>();
+    v.point = r.at("point").get<int>();
     SweepRun sr;
     const std::string rd = (fs::path(dir) / r.at("folder").get<std::string>()).string();
     if (!read_run_summary(rd, sr)) continue;
     std::vector<std::string> why;
-    std::vector<double> v = simulated_values(ds[i], rd, sr.metrics, why);
-    std::vector<double> u;
-    for (std::size_t k = 0; k < p; ++k) u.push_back(c.params[k].unit(r.at("values").at(k).get<double>()));
-    rows[i].push_back({u, v});
+    v.values = simulated_values(ds[v.dataset], rd, sr.metrics, why);
+    for (std::size_t k = 0; k < c.params.size(); ++k) v.u.push_back(c.params[k].unit(r.at("values").at(k).get<double>()));
+    out.push_back(std::move(v));
   }
+  return out;
+}
+
+// The scatter of a mean over `nseeds` specimens, per channel of `ch` (the datasets' channels in order):
+// the pooled variance of the runs about their design point's mean (the replicates: one run per seed at
+// each point), divided by nseeds. Empty with fewer than two seeds or no point with two completed runs.
+std::vector<double> replicate_sd(const std::vector<CalRunValues>& runs, const std::vector<Channel>& ch, std::size_t nseeds) {
+  if (nseeds < 2) return {};
+  std::map<std::size_t, std::size_t> first;  // dataset -> its first channel
+  for (std::size_t c = ch.size(); c-- > 0;) first[ch[c].dataset] = c;
+  std::map<std::tuple<std::size_t, int, int>, std::vector<const CalRunValues*>> at;
+  for (const CalRunValues& r : runs) at[{r.dataset, r.batch, r.point}].push_back(&r);
+  std::vector<std::vector<std::vector<double>>> groups(ch.size());  // per channel: the points' replicates
+  for (const auto& [key, rs] : at) {
+    const std::size_t c0 = first.count(std::get<0>(key)) ? first[std::get<0>(key)] : ch.size();
+    for (std::size_t c = c0; c < ch.size() && ch[c].dataset == std::get<0>(key); ++c) {
+      std::vector<double> x;
+      for (const CalRunValues* r : rs)
+        if (c - c0 < r->values.size() && std::isfinite(r->values[c - c0])) x.push_back(r->values[c - c0]);
+      groups[c].push_back(x);
+    }
+  }
+  std::vector<double> sd(ch.size(), kNaN);
+  bool any = false;
+  for (std::size_t c = 0; c < ch.size(); ++c) {
+    sd[c] = pooled_sd_of_mean(groups[c], nseeds);
+    any |= std::isfinite(sd[c]);
+  }
+  return any ? sd : std::vector<double>{};
+}
+
+// The sensitivities of the fitted channels to the calibration's parameters, per unit of the unit cube,
+// divided by s: least-squares slopes over the calibration's completed runs (a global linear model of
+// each channel across the design; enough to take out what the parameters can mimic).
+std::vector<std::vector<double>> sensitivities(const std::vector<CalRunValues>& runs, const CalResult& c,
+                                               const std::vector<Dataset>& ds, const std::vector<Channel>& ch,
+                                               const std::vector<double>& s) {
+  const std::size_t p = c.params.size();
+  std::vector<std::vector<double>> out(p, std::vector<double>(ch.size(), 0.0));
+  // Per dataset: rows (u, values)
+  std::vector<std::vector<std::pair<std::vector<double>, std::vector<double>>>> rows(ds.size());
+  for (const CalRunValues& r : runs) rows[r.dataset].push_back({r.u, r.values});
   std::size_t first = 0;
   for (std::size_t i = 0; i < ds.size(); ++i) {
     std::size_t nch = 0;
@@ -423,39 +479,78 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     c0.params = opt.params;
     c0.out_dir = (out / "before").string();
     c0.budget = opt.budget;
+    c0.seeds = opt.seeds;
     c0.plots = opt.plots;
     int rc = run_calibrate_command(c0, log);
     if (rc != 0) return rc;
     const CalResult before = read_calibration(c0.out_dir, opt.params);
     sims += before.runs;
     // s per channel: the measurement's uncertainty and the simulation's scatter of the first calibration
-    // (the same weights before and after, so that the chi^2 compare); held-out channels: the uncertainty
-    std::vector<double> s(ch.size());
+    // (the same weights before and after, so that the chi^2 compare). The scatter: with --seeds that of
+    // a seed mean from the replicates (the runs' spread about their design point's mean, over the
+    // seeds), without the noise of the calibration's surrogate; held-out channels: the uncertainty alone.
+    const std::vector<CalRunValues> before_runs =
+        calibration_run_values(c0.out_dir, before, std::vector<Dataset>(ds.begin(), ds.begin() + nfit));
+    const std::vector<double> rep_sd = replicate_sd(before_runs, std::vector<Channel>(ch.begin(), ch.begin() + nfit_ch),
+                                                    opt.seeds.size());
+    std::vector<double> s(ch.size()), sim_sd(ch.size(), 0.0);
     for (std::size_t c = 0; c < ch.size(); ++c) {
-      const double ns = c < nfit_ch && c < before.noise_sd.size() ? before.noise_sd[c] : 0.0;
-      s[c] = std::sqrt(ch[c].uncertainty * ch[c].uncertainty + ns * ns);
+      if (!rep_sd.empty()) {
+        if (c < nfit_ch) sim_sd[c] = std::isfinite(rep_sd[c]) ? rep_sd[c] : 0.0;
+      } else if (c < nfit_ch && c < before.noise_sd.size()) {
+        sim_sd[c] = before.noise_sd[c];
+      }
+      s[c] = std::sqrt(ch[c].uncertainty * ch[c].uncertainty + sim_sd[c] * sim_sd[c]);
     }
 
-    // 2. The residual: a run at the fit per dataset
+    // Runs at one parameter set: every dataset of the first `nds`, each at every --seeds value (the case's
+    // own seed when none), in that order; their channels are the means over the seeds (a candidate's
+    // signature is then the mean of paired differences: the same specimens with and without it)
+    const std::vector<std::string> seeds = opt.seeds.empty() ? std::vector<std::string>{""} : opt.seeds;
+    const std::size_t nseeds = seeds.size();
+    auto add_runs = [&](std::vector<DatasetRun>& v, const std::string& label, const std::vector<std::string>& set,
+                        std::size_t nds) {
+      for (std::size_t i = 0; i < nds; ++i)
+        for (const std::string& sd : seeds) {
+          std::vector<std::string> st = set;
+          if (!sd.empty()) st.push_back("seed=" + sd);
+          v.push_back(dataset_run(ds[i], i, sd.empty() ? label : label + "-s" + safe_name(sd), st));
+        }
+    };
+    // The mean channels of v[from, from + nds * nseeds) into y (indexed like ch); "" or why one failed
+    auto mean_of = [&](const std::vector<DatasetRun>& v, std::size_t from, std::size_t nds, std::vector<double>& y) {
+      std::string failed;
+      std::vector<double> sum(ch.size(), 0.0);
+      std::vector<int> cnt(ch.size(), 0);
+      for (std::size_t j = from; j < from + nds * nseeds; ++j) {
+        const DatasetRun& t = v[j];
+        if (t.run.status != "completed" && failed.empty()) failed = t.run.status + ": " + t.run.message;
+        std::size_t c0 = 0;
+        while (c0 < ch.size() && ch[c0].dataset != t.dataset) ++c0;
+        for (std::size_t q = 0; q < t.values.size() && c0 + q < ch.size(); ++q)
+          if (std::isfinite(t.values[q])) sum[c0 + q] += t.values[q], ++cnt[c0 + q];
+      }
+      for (std::size_t c = 0; c < ch.size(); ++c)
+        if (ch[c].dataset < nds) y[c] = cnt[c] == static_cast<int>(nseeds) ? sum[c] / nseeds : kNaN;
+      return failed;
+    };
+
+    // 2. The residual: a run at the fit per dataset (and seed)
     log << "== loop 2/4: the residual (a run at the fit per dataset)\n";
     const std::string tdir = (out / "trace").string();
     std::vector<DatasetRun> base;
-    for (std::size_t i = 0; i < ds.size(); ++i) base.push_back(dataset_run(ds[i], i, "before", fitted_settings(before)));
+    add_runs(base, "before", fitted_settings(before), ds.size());
     rc = run_dataset_jobs(opt, tdir, ds, base, log);
     sims += static_cast<int>(base.size());
     if (rc == 130) return 130;
-    std::vector<double> y0(ch.size(), kNaN);
-    {
-      std::size_t c = 0;
-      for (const DatasetRun& t : base) {
-        if (t.run.status != "completed") {
-          std::cerr << "tiledem: error: the run at the fit of " << ds[t.dataset].name << " " << t.run.status << ": "
-                    << t.run.message << " (" << (fs::path(tdir) / t.run.folder).string() << ")\n";
-          return 3;
-        }
-        for (double v : t.values) y0[c++] = v;
+    for (const DatasetRun& t : base)
+      if (t.run.status != "completed") {
+        std::cerr << "tiledem: error: the run at the fit of " << ds[t.dataset].name << " " << t.run.status << ": "
+                  << t.run.message << " (" << (fs::path(tdir) / t.run.folder).string() << ")\n";
+        return 3;
       }
-    }
+    std::vector<double> y0(ch.size(), kNaN);
+    mean_of(base, 0, ds.size(), y0);
     auto residual = [&](const std::vector<double>& y, std::size_t from, std::size_t to) {
       std::vector<double> r;
       for (std::size_t c = from; c < to; ++c) r.push_back((y[c] - ch[c].measured) / s[c]);
@@ -500,30 +595,24 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       std::string status;
     };
     std::vector<Ranked> ranking;
-    const auto S = sensitivities(c0.out_dir, before, fitted, std::vector<Channel>(ch.begin(), ch.begin() + nfit_ch), s);
+    const auto S = sensitivities(before_runs, before, fitted, std::vector<Channel>(ch.begin(), ch.begin() + nfit_ch), s);
     if (structured) {
       log << "== loop 3/4: the trace (" << cands.size() << " candidate" << (cands.size() == 1 ? "" : "s") << ", a run each per fitted dataset)\n";
       std::vector<DatasetRun> cr;
-      for (std::size_t k = 0; k < cands.size(); ++k)
-        for (std::size_t i = 0; i < nfit; ++i) {
-          std::vector<std::string> set = fitted_settings(before);
-          set.insert(set.end(), cands[k].set.begin(), cands[k].set.end());
-          set.insert(set.end(), cands[k].nominal.begin(), cands[k].nominal.end());
-          cr.push_back(dataset_run(ds[i], i, cands[k].name, set));
-        }
+      for (std::size_t k = 0; k < cands.size(); ++k) {
+        std::vector<std::string> set = fitted_settings(before);
+        set.insert(set.end(), cands[k].set.begin(), cands[k].set.end());
+        set.insert(set.end(), cands[k].nominal.begin(), cands[k].nominal.end());
+        add_runs(cr, cands[k].name, set, nfit);
+      }
       rc = run_dataset_jobs(opt, tdir, ds, cr, log);
       sims += static_cast<int>(cr.size());
       if (rc == 130) return 130;
       for (std::size_t k = 0; k < cands.size(); ++k) {
         Ranked rk{k, {}, {}, "completed"};
-        std::vector<double> y(nfit_ch, kNaN);
-        std::size_t c = 0;
-        for (std::size_t i = 0; i < nfit; ++i) {
-          const DatasetRun& t = cr[k * nfit + i];
-          if (t.run.status != "completed") rk.status = t.run.status + ": " + t.run.message;
-          for (std::size_t q = 0; q < t.values.size(); ++q) y[c + q] = t.values[q];
-          while (c < nfit_ch && ch[c].dataset == i) ++c;
-        }
+        std::vector<double> y(ch.size(), kNaN);
+        const std::string failed = mean_of(cr, k * nfit * nseeds, nfit, y);
+        if (!failed.empty()) rk.status = failed;
         for (std::size_t q = 0; q < nfit_ch; ++q) {
           rk.sig.push_back((y[q] - y0[q]) / s[q]);
           if (!std::isfinite(rk.sig.back()) && rk.status == "completed") rk.status = "its run does not give every channel";
@@ -592,18 +681,12 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       std::vector<DatasetRun> ar;
       std::vector<std::string> set = best.set;
       for (const std::string& x : fitted_settings(t.after)) set.push_back(x);
-      for (std::size_t i = 0; i < ds.size(); ++i) ar.push_back(dataset_run(ds[i], i, "after-" + best.name, set));
+      add_runs(ar, "after-" + best.name, set, ds.size());
       rc = run_dataset_jobs(opt, tdir, ds, ar, log);
       sims += static_cast<int>(ar.size());
       if (rc == 130) return 130;
       t.y1.assign(ch.size(), kNaN);
-      std::size_t c = 0;
-      bool ok = true;
-      for (const DatasetRun& d : ar) {
-        if (d.run.status != "completed") ok = false;
-        for (std::size_t k = 0; k < d.values.size(); ++k) t.y1[c + k] = d.values[k];
-        while (c < ch.size() && ch[c].dataset == d.dataset) ++c;
-      }
+      const bool ok = mean_of(ar, 0, ds.size(), t.y1).empty();
       t.r1 = residual(t.y1, 0, nfit_ch);
       t.chi2 = 0;
       for (double v : t.r1) t.chi2 += v * v;
@@ -698,6 +781,7 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
                                  {"before", {{"parameters", p0}, {"chi2", chi2_0}, {"AIC", aic0}, {"BIC", bic0}}},
                                  {"after", {{"parameters", p1}, {"chi2", num(chi2_1)}, {"AIC", num(aic1)}, {"BIC", num(bic1)}}}};
     j["held_out"] = {{"channels", ch.size() - nfit_ch}, {"chi2_before", ho0}, {"chi2_after", num(ho1)}};
+    j["seeds"] = opt.seeds;
     j["simulations"] = sims;
     write_file_atomic((out / "loop.json").string(), j.dump(2) + "\n");
 
@@ -797,7 +881,14 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     for (const std::string& d : opt.datasets) md += " " + d;
     for (const std::string& d : opt.held_out) md += " --held-out " + d;
     for (const std::string& p : opt.params) md += " --params '" + p + "'";
-    md += " --candidates " + opt.candidates + "\n\n**Conclusion:** " + conclusion + fmtv(". Simulations: %d.\n", sims);
+    md += " --candidates " + opt.candidates;
+    std::string seed_list;
+    for (const std::string& sd : opt.seeds) seed_list += (seed_list.empty() ? "" : ",") + sd;
+    if (!opt.seeds.empty()) md += " --seeds " + seed_list;
+    md += "\n\n**Conclusion:** " + conclusion + fmtv(". Simulations: %d.\n", sims);
+    if (!opt.seeds.empty())
+      md += fmtv("\nEvery model value is the mean of %zu runs (case seeds ", opt.seeds.size()) + seed_list +
+            "): both calibrations fit seed means, and a candidate's signature is the mean of its paired differences.\n";
     md += "\n## Datasets\n\n| dataset | role | case | overrides | channels | source |\n|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < ds.size(); ++i) {
       std::string set;
@@ -827,8 +918,10 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     md += "\nCalibrations: `before/report.md`";
     for (const Tried& t : tried) md += ", `" + t.dir + "/report.md` (+ " + cands[t.cand].name + ")";
     md += ".\n";
-    md += "\n## Residuals\n\nr = (run at the fit − measured) / s, s² = uncertainty² + the simulation's scatter² (the "
-          "first calibration's surrogate noise; held-out channels: the uncertainty). Structure: least squares of r on an "
+    md += std::string("\n## Residuals\n\nr = (run at the fit − measured) / s, s² = uncertainty² + the simulation's scatter² (") +
+          (rep_sd.empty() ? "the first calibration's surrogate noise"
+                          : "of a mean over the seeds: the first calibration's replicates about their design points' means") +
+          "; held-out channels: the uncertainty). Structure: least squares of r on an "
           "intercept, a trend against each curve's x normalised to [−1, 1] and a hysteresis term (+1 unloading, −1 "
           "loading); structured when χ²'s p < 0.01, a term is beyond 3 se, or the sign runs are too few (z < −2.58).\n\n"
           "| residual | dof | χ² | p | intercept | trend | hysteresis | sign runs (expected, z) | verdict |\n"

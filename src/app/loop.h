@@ -3,9 +3,11 @@
 // to a missing effect, add it, and report before and after (issue 14; docs/loop.md).
 //
 //  1. Calibrate the declared parameters on the datasets (tiledem calibrate, DIR/before).
-//  2. Residual: one run at the fitted parameters per dataset (held-out ones too); per channel
+//  2. Residual: one run at the fitted parameters per dataset (held-out ones too; with --seeds one per
+//     seed, averaged: so in every step below, and both calibrations fit seed means); per channel
 //     r = (simulated - measured) / s, s^2 = the measurement's uncertainty^2 + the simulation's own
-//     scatter^2 (the noise variance of the calibration's surrogate). Its structure by least squares of r
+//     scatter^2 (with --seeds: of a seed mean, from the first calibration's replicates about their
+//     design points' means; without: the noise variance of its surrogate). Its structure by least squares of r
 //     on an intercept, a linear trend against each curve's x (the control variable: the cycle, the
 //     pressure) and a hysteresis term (+1 on `branch: unloading`, -1 on `branch: loading` observables),
 //     with a chi-square test (dof = channels - parameters) and a Wald-Wolfowitz runs test on the signs.
@@ -13,7 +15,8 @@
 //     zero, or the signs have fewer runs than chance allows (z < -2.58); otherwise "random within the
 //     uncertainty: nothing missing", and the loop stops there (the trace is not run).
 //  3. Trace: per candidate (a case-file option set with its source, CANDIDATES.yaml) one run with it on
-//     at its nominal strength at the fitted parameters; signature = (run - base run) / s per channel.
+//     at its nominal strength at the fitted parameters (per seed); signature = (run - base run) / s per
+//     channel (with seeds: the mean of the paired differences, the same specimens with and without it).
 //     Both the signature and the residual are projected off what the declared parameters can do
 //     (their sensitivities: the least-squares slopes of the calibration's runs in the unit cube), and
 //     matched: strength alpha = -(s.r)/(s.s), cosine = -(s.r)/(|s||r|) (a candidate that would have to
@@ -40,6 +43,8 @@ struct LoopOptions : JobSettings {
   std::string candidates;              // CANDIDATES.yaml
   std::string out_dir;
   int budget = 0, budget_after = 0;    // design points of the two calibrations (0: tiledem calibrate's default)
+  std::vector<std::string> seeds;      // case `seed` values: every run (both calibrations', the residual's, the
+                                       // trace's) at each, averaged (empty: the cases' own seed, one run)
   int try_count = 2;                   // recalibrate up to this many best-ranked matching candidates; keep the lowest BIC
   bool plots = true;
 };
@@ -78,5 +83,10 @@ struct SignatureMatch {
 };
 SignatureMatch match_signature(const std::vector<std::vector<double>>& sensitivities, const std::vector<double>& s,
                                const std::vector<double>& r);
+
+// The standard deviation of a mean of n replicates, from groups of replicates (one group per design
+// point, each of any size; groups of fewer than two are skipped): sqrt(pooled within-group variance / n),
+// the pooled variance sum (x - group mean)^2 / sum (size - 1). NaN when no group has two values.
+double pooled_sd_of_mean(const std::vector<std::vector<double>>& groups, std::size_t n);
 
 }  // namespace tiledem

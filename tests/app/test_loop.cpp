@@ -111,3 +111,18 @@ TEST_CASE("signature match: the missing effect is found through a parameter that
   // Without the projection the parameter's part dominates r and the cosine is far from 1
   CHECK(match_signature({}, s, r).cosine < 0.5);
 }
+
+TEST_CASE("replicate scatter: the pooled sd of a seed mean, exactly and from Gaussian replicates", "[loop]") {
+  // Exact: groups {1, 3} and {10, 14, 12}: squares about the means 2 + 8 = 10 over 1 + 2 dof, variance
+  // 10/3; a mean of 2 seeds: sqrt(10/3/2). A single run and an empty group add nothing.
+  CHECK(pooled_sd_of_mean({{1, 3}, {10, 14, 12}, {7}, {}}, 2) == Approx(std::sqrt(10.0 / 3 / 2)).epsilon(1e-14));
+  CHECK(std::isnan(pooled_sd_of_mean({{1}, {2}}, 3)));
+  CHECK(std::isnan(pooled_sd_of_mean({}, 3)));
+  // 200 design points of 3 replicates with sd 2 about different means: the estimate of a 3-seed mean's
+  // sd, 2/sqrt(3) = 1.155, has 400 dof, a relative standard error of 1/sqrt(800) = 3.5 %; 12 % = 3.4 se
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0, 2);
+  std::vector<std::vector<double>> groups;
+  for (int p = 0; p < 200; ++p) groups.push_back({100.0 * p + g(rng), 100.0 * p + g(rng), 100.0 * p + g(rng)});
+  CHECK(pooled_sd_of_mean(groups, 3) == Approx(2 / std::sqrt(3.0)).epsilon(0.12));
+}

@@ -4,10 +4,13 @@
 # with pendular liquid bridges (capillary slot: water, gamma 0.072 N/m, V = 4.2e-12 m^3, wetting angle
 # 80 deg: a bridge about 1.1 times a granule's weight in contact). Datasets: five metrics of the heap
 # (the side-view angle, the 3-D surface fit's angle, height, base radius, mean coordination number);
-# held out: the same at 800 granules. Noise: none added: a truth run is one specimen, and its seed
-# scatter is the noise. Stated uncertainties about twice the seed-to-seed sd of the declared model over
-# three seeds (7, 8, 9 at mu_r 0.19: angle 21.34/21.09/20.87 deg, sd 0.24; surface angle sd 0.30 deg;
-# height 7.26/7.93/8.13 mm, sd 0.45 mm; base radius sd 0.1 mm; coordination 2.83/2.96/2.68, sd 0.14).
+# held out: the same at 800 granules. A measurement is the mean of three specimens (truth seeds 11-13;
+# CLI_LOOP_TRUTH_SEEDS), and every model value the mean of three others (the loop's --seeds 1,2,3;
+# CLI_LOOP_SEEDS), the simulation's scatter of that mean taken from the replicates. Noise: none added:
+# the specimens' scatter is the noise. Stated uncertainties about twice the seed-to-seed sd of one
+# specimen of the declared model over three seeds (7, 8, 9 at mu_r 0.19: angle 21.34/21.09/20.87 deg,
+# sd 0.24; surface angle sd 0.30 deg; height 7.26/7.93/8.13 mm, sd 0.45 mm; base radius sd 0.1 mm;
+# coordination 2.83/2.96/2.68, sd 0.14).
 # The declared model calibrates the rolling friction mu_r alone (what the paper fits to the repose angle).
 #  - cap: the residual must be structured; of the candidates that match, the --try 2 best are
 #    recalibrated and capillary must win on BIC and be added (BIC and the held-out chi^2 fall), with the
@@ -26,19 +29,24 @@ source "$(dirname "$0")/../../tests/scripts/lib/loop_setup.sh"
 cp "$repo/tests/inputs/repose_pour.yaml" pour.yaml
 cap=(--set contact.cohesion=capillary --set 'pairs.*.surface_tension_N_m=0.072' --set 'pairs.*.liquid_volume_m3=4.2e-12'
      --set 'pairs.*.contact_angle_deg=80')
-truth() {  # name, --set ...
+truth_seeds=(${CLI_LOOP_TRUTH_SEEDS:-11 12 13})
+truth() {  # name, --set ...: one specimen per truth seed
   local n=$1; shift
-  "$tiledem" run pour.yaml "$@" --out "truth_$n" --threads 1 --no-plots > "truth_$n.log" 2>&1 ||
-    { cat "truth_$n.log"; fail "the truth run $n failed"; }
+  for sd in "${truth_seeds[@]}"; do
+    "$tiledem" run pour.yaml "$@" --set seed=$sd --out "truth_${n}_s$sd" --threads 1 --no-plots > "truth_${n}_s$sd.log" 2>&1 ||
+      { cat "truth_${n}_s$sd.log"; fail "the truth run $n (seed $sd) failed"; }
+  done
 }
 truth cap "${cap[@]}" & truth cap800 "${cap[@]}" --set sources.0.count=800 & wait
 truth ctl --set pairs.0.rolling_friction=0.5 & truth ctl800 --set pairs.0.rolling_friction=0.5 --set sources.0.count=800 & wait
 
 dataset() {  # folder, truth folder, extra override
   mkdir -p "$1"
-  python3 - "$2/summary.json" "$1" "$3" <<'PY'
+  python3 - "$2" "$1" "$3" "${truth_seeds[@]}" <<'PY'
 import json, sys
-m = json.load(open(sys.argv[1]))["metrics"]
+# The measurement: the mean over the specimens (the truth seeds), as a lab averages its heaps
+ms = [json.load(open(f"{sys.argv[1]}_s{sd}/summary.json"))["metrics"] for sd in sys.argv[4:]]
+m = {k: sum(x[k] for x in ms) / len(ms) for k in ms[0] if all(isinstance(x.get(k), (int, float)) for x in ms)}
 unc = {"repose_deg": (0.5, "deg"), "repose_surface_deg": (0.6, "deg"), "repose_height_m": (0.0008, "m"),
        "repose_base_radius_m": (0.0003, "m"), "mean_coordination": (0.25, "1")}
 lines = ["source: made by tiledem run tests/inputs/repose_pour.yaml (" + sys.argv[1] + "; tools/loop/repose_capillary.sh)",
@@ -55,7 +63,7 @@ dataset ctl800 truth_ctl800 "'sources.0.count=800'"
 
 loop() {  # name
   /usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "$1" --held-out "${1}800" --params 'pairs.0.rolling_friction=[0.05,1.5]' \
-    --candidates "$repo/tests/inputs/repose_candidates.yaml" --budget 5 --budget-after 8 --try 2 --jobs 2 --out "loop_$1" \
+    --candidates "$repo/tests/inputs/repose_candidates.yaml" --budget 5 --budget-after 8 --try 2 --seeds "${CLI_LOOP_SEEDS:-1,2,3}" --jobs 2 --out "loop_$1" \
     > "loop_$1.log" 2>&1 || { cat "loop_$1.log"; fail "the loop on $1 failed"; }
   grep -E "^(residual|loop):|cosine|after its fit" "loop_$1.log" || true
 }

@@ -15,6 +15,18 @@ namespace tiledem {
 
 namespace {
 
+// A plot of columns `ys` against `x` of the CSV at `csv`, linear axes; empty y_label: from the columns
+LinePlot line_plot(const std::string& csv, const std::string& x, const std::vector<std::string>& ys, const std::string& title,
+                   const std::string& y_label = "") {
+  LinePlot lp;
+  lp.csv_path = csv;
+  lp.x_column = x;
+  lp.y_columns = ys;
+  lp.title = title;
+  lp.y_label = y_label;
+  return lp;
+}
+
 namespace fs = std::filesystem;
 
 // Draw `lp` into <out>/<name>; a failure is a warning, not an error of the run.
@@ -48,9 +60,10 @@ class Plots : public Observer {
     bool ke_positive = false;
     const std::size_t ke = t->column("kinetic_energy_J");
     for (const auto& r : t->rows) ke_positive |= r[ke] > 0;
-    plot(ctx, res, {csv, "t_s", {"kinetic_energy_J"}, "kinetic energy of the granules", "", "", ke_positive},
-         "kinetic_energy.png");
-    plot(ctx, res, {csv, "t_s", {"mean_coordination"}, "mean coordination number (granule contacts per granule)", "", "", false},
+    LinePlot ke_plot = line_plot(csv, "t_s", {"kinetic_energy_J"}, "kinetic energy of the granules");
+    ke_plot.log_y = ke_positive;
+    plot(ctx, res, ke_plot, "kinetic_energy.png");
+    plot(ctx, res, line_plot(csv, "t_s", {"mean_coordination"}, "mean coordination number (granule contacts per granule)"),
          "coordination.png");
   }
 };
@@ -66,7 +79,7 @@ class WallForces : public Observer {
     std::vector<std::string> fz;
     for (const std::string& c : t->columns)
       if (c.size() > 10 && c.compare(c.size() - 10, 10, "_force_z_N") == 0) fz.push_back(c);
-    if (!fz.empty()) plot(ctx, res, {csv, "t_s", fz, "vertical force on the walls", "", "force z (N)", false}, "wall_forces.png");
+    if (!fz.empty()) plot(ctx, res, line_plot(csv, "t_s", fz, "vertical force on the walls", "force z (N)"), "wall_forces.png");
     // Servo walls: load against position (the compression curve)
     for (std::size_t w = 0; w < ctx.walls.size(); ++w) {
       const Wall& wall = *ctx.eng.walls()[w];
@@ -74,7 +87,7 @@ class WallForces : public Observer {
       const std::string c = column_safe(wall.name());
       const std::string y = wall.pressure_area() > 0 ? c + "_pressure_Pa" : c + "_force_z_N";
       if (std::find(t->columns.begin(), t->columns.end(), c + "_z_m") == t->columns.end()) continue;
-      plot(ctx, res, {csv, c + "_z_m", {y}, "servo wall '" + wall.name() + "': load against position", "", "", false},
+      plot(ctx, res, line_plot(csv, c + "_z_m", {y}, "servo wall '" + wall.name() + "': load against position"),
            c + "_compression.png");
     }
   }
