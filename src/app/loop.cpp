@@ -118,16 +118,29 @@ ResidualStructure residual_structure(const std::vector<double>& r, const std::ve
   return s;
 }
 
-double pooled_sd_of_mean(const std::vector<std::vector<double>>& groups, std::size_t n) {
-  double ss = 0, dof = 0;
+double replicate_sd_of_mean(const std::vector<std::vector<double>>& groups, std::size_t n, double y) {
+  std::vector<double> var, mean, dof;
   for (const std::vector<double>& x : groups) {
     if (x.size() < 2) continue;
-    double m = 0;
+    double m = 0, ss = 0;
     for (double v : x) m += v / x.size();
     for (double v : x) ss += (v - m) * (v - m);
-    dof += x.size() - 1;
+    var.push_back(ss / (x.size() - 1)), mean.push_back(m), dof.push_back(x.size() - 1.0);
   }
-  return dof > 0 && n > 0 ? std::sqrt(ss / dof / n) : kNaN;
+  if (var.empty() || n == 0 || !std::isfinite(y)) return kNaN;
+  bool relative = y != 0;
+  for (double m : mean) relative &= m != 0 && (m > 0) == (y > 0);
+  if (relative)
+    for (std::size_t k = 0; k < var.size(); ++k) var[k] /= mean[k] * mean[k];
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t h = v.size() / 2;
+    return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+  };
+  const double nu = median(dof);
+  const double m_chi2 = std::pow(1 - 2 / (9 * nu), 3);  // median of chi^2_nu / nu (Wilson-Hilferty)
+  const double v = median(var) / m_chi2;
+  return std::sqrt(v / n) * (relative ? std::fabs(y) : 1.0);
 }
 
 SignatureMatch match_signature(const std::vector<std::vector<double>>& sensitivities, const std::vector<double>& s,
@@ -305,10 +318,12 @@ std::vector<CalRunValues> calibration_run_values(const std::string& dir, const C
   return out;
 }
 
-// The scatter of a mean over `nseeds` specimens, per channel of `ch` (the datasets' channels in order):
-// the pooled variance of the runs about their design point's mean (the replicates: one run per seed at
-// each point), divided by nseeds. Empty with fewer than two seeds or no point with two completed runs.
-std::vector<double> replicate_sd(const std::vector<CalRunValues>& runs, const std::vector<Channel>& ch, std::size_t nseeds) {
+// The scatter of a mean over `nseeds` specimens, per channel of `ch` (the datasets' channels in order)
+// at the model's values y (indexed like ch): replicate_sd_of_mean of the calibration's runs grouped by
+// design point (one run per seed at each). Empty with fewer than two seeds or no point with two
+// completed runs.
+std::vector<double> replicate_sd(const std::vector<CalRunValues>& runs, const std::vector<Channel>& ch, std::size_t nseeds,
+                                 const std::vector<double>& y) {
   if (nseeds < 2) return {};
   std::map<std::size_t, std::size_t> first;  // dataset -> its first channel
   for (std::size_t c = ch.size(); c-- > 0;) first[ch[c].dataset] = c;
@@ -327,7 +342,7 @@ std::vector<double> replicate_sd(const std::vector<CalRunValues>& runs, const st
   std::vector<double> sd(ch.size(), kNaN);
   bool any = false;
   for (std::size_t c = 0; c < ch.size(); ++c) {
-    sd[c] = pooled_sd_of_mean(groups[c], nseeds);
+    sd[c] = replicate_sd_of_mean(groups[c], nseeds, c < y.size() ? y[c] : kNaN);
     any |= std::isfinite(sd[c]);
   }
   return any ? sd : std::vector<double>{};
@@ -485,24 +500,6 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     if (rc != 0) return rc;
     const CalResult before = read_calibration(c0.out_dir, opt.params);
     sims += before.runs;
-    // s per channel: the measurement's uncertainty and the simulation's scatter of the first calibration
-    // (the same weights before and after, so that the chi^2 compare). The scatter: with --seeds that of
-    // a seed mean from the replicates (the runs' spread about their design point's mean, over the
-    // seeds), without the noise of the calibration's surrogate; held-out channels: the uncertainty alone.
-    const std::vector<CalRunValues> before_runs =
-        calibration_run_values(c0.out_dir, before, std::vector<Dataset>(ds.begin(), ds.begin() + nfit));
-    const std::vector<double> rep_sd = replicate_sd(before_runs, std::vector<Channel>(ch.begin(), ch.begin() + nfit_ch),
-                                                    opt.seeds.size());
-    std::vector<double> s(ch.size()), sim_sd(ch.size(), 0.0);
-    for (std::size_t c = 0; c < ch.size(); ++c) {
-      if (!rep_sd.empty()) {
-        if (c < nfit_ch) sim_sd[c] = std::isfinite(rep_sd[c]) ? rep_sd[c] : 0.0;
-      } else if (c < nfit_ch && c < before.noise_sd.size()) {
-        sim_sd[c] = before.noise_sd[c];
-      }
-      s[c] = std::sqrt(ch[c].uncertainty * ch[c].uncertainty + sim_sd[c] * sim_sd[c]);
-    }
-
     // Runs at one parameter set: every dataset of the first `nds`, each at every --seeds value (the case's
     // own seed when none), in that order; their channels are the means over the seeds (a candidate's
     // signature is then the mean of paired differences: the same specimens with and without it)
@@ -551,6 +548,28 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       }
     std::vector<double> y0(ch.size(), kNaN);
     mean_of(base, 0, ds.size(), y0);
+    // s per channel: the measurement's uncertainty and the simulation's scatter (the same weights before
+    // and after, so that the chi^2 compare). The scatter: with --seeds that of a seed mean, from the
+    // replicates of the first calibration's design points and of the runs at the fit
+    // (replicate_sd_of_mean: robust to a point whose runs scatter wildly, relative where the values
+    // keep one sign); without, the noise of the calibration's surrogate. Held-out channels: the
+    // uncertainty alone.
+    const std::vector<CalRunValues> before_runs =
+        calibration_run_values(c0.out_dir, before, std::vector<Dataset>(ds.begin(), ds.begin() + nfit));
+    std::vector<CalRunValues> replicates = before_runs;
+    for (const DatasetRun& t : base)
+      if (t.dataset < nfit) replicates.push_back({t.dataset, -1, 0, {}, t.values});
+    const std::vector<double> rep_sd =
+        replicate_sd(replicates, std::vector<Channel>(ch.begin(), ch.begin() + nfit_ch), opt.seeds.size(), y0);
+    std::vector<double> s(ch.size()), sim_sd(ch.size(), 0.0);
+    for (std::size_t c = 0; c < ch.size(); ++c) {
+      if (!rep_sd.empty()) {
+        if (c < nfit_ch) sim_sd[c] = std::isfinite(rep_sd[c]) ? rep_sd[c] : 0.0;
+      } else if (c < nfit_ch && c < before.noise_sd.size()) {
+        sim_sd[c] = before.noise_sd[c];
+      }
+      s[c] = std::sqrt(ch[c].uncertainty * ch[c].uncertainty + sim_sd[c] * sim_sd[c]);
+    }
     auto residual = [&](const std::vector<double>& y, std::size_t from, std::size_t to) {
       std::vector<double> r;
       for (std::size_t c = from; c < to; ++c) r.push_back((y[c] - ch[c].measured) / s[c]);

@@ -84,9 +84,13 @@ struct SignatureMatch {
 SignatureMatch match_signature(const std::vector<std::vector<double>>& sensitivities, const std::vector<double>& s,
                                const std::vector<double>& r);
 
-// The standard deviation of a mean of n replicates, from groups of replicates (one group per design
-// point, each of any size; groups of fewer than two are skipped): sqrt(pooled within-group variance / n),
-// the pooled variance sum (x - group mean)^2 / sum (size - 1). NaN when no group has two values.
-double pooled_sd_of_mean(const std::vector<std::vector<double>>& groups, std::size_t n);
+// The standard deviation (at the value y) of a mean of n replicate runs, from groups of replicates
+// (one group per design point, any size; groups of fewer than two are skipped): sqrt(sigma^2 / n),
+// sigma^2 the median over the groups of their sample variances divided by the median of chi^2_nu / nu
+// (Wilson-Hilferty, nu the groups' median dof), so that it estimates the variance of Gaussian
+// replicates and a point whose runs scatter wildly does not set it. Relative where every group mean
+// has y's sign and none is zero (each variance over its mean^2, the result times |y|: scatter that
+// scales with the value, a modulus with the stiffness); else absolute. NaN with no group of two.
+double replicate_sd_of_mean(const std::vector<std::vector<double>>& groups, std::size_t n, double y);
 
 }  // namespace tiledem

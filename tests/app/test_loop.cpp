@@ -112,17 +112,29 @@ TEST_CASE("signature match: the missing effect is found through a parameter that
   CHECK(match_signature({}, s, r).cosine < 0.5);
 }
 
-TEST_CASE("replicate scatter: the pooled sd of a seed mean, exactly and from Gaussian replicates", "[loop]") {
-  // Exact: groups {1, 3} and {10, 14, 12}: squares about the means 2 + 8 = 10 over 1 + 2 dof, variance
-  // 10/3; a mean of 2 seeds: sqrt(10/3/2). A single run and an empty group add nothing.
-  CHECK(pooled_sd_of_mean({{1, 3}, {10, 14, 12}, {7}, {}}, 2) == Approx(std::sqrt(10.0 / 3 / 2)).epsilon(1e-14));
-  CHECK(std::isnan(pooled_sd_of_mean({{1}, {2}}, 3)));
-  CHECK(std::isnan(pooled_sd_of_mean({}, 3)));
-  // 200 design points of 3 replicates with sd 2 about different means: the estimate of a 3-seed mean's
-  // sd, 2/sqrt(3) = 1.155, has 400 dof, a relative standard error of 1/sqrt(800) = 3.5 %; 12 % = 3.4 se
+TEST_CASE("replicate scatter: the sd of a seed mean, robust and relative, exactly and from Gaussian replicates", "[loop]") {
+  // Median of chi^2_nu / nu by Wilson-Hilferty: nu = 1: (1 - 2/9)^3
+  const double m1 = std::pow(1 - 2.0 / 9, 3);
+  // Relative: pairs {9, 11}, {90, 110}, {45, 55} all have variance / mean^2 = 0.02; a wild pair {1, 100}
+  // does not move the median of four (0.02, 0.02 | 0.02, 0.96); at y = 20 a mean of 2: sqrt(0.02 / m1 / 2) 20
+  CHECK(replicate_sd_of_mean({{9, 11}, {90, 110}, {45, 55}, {1, 100}, {7}}, 2, 20) ==
+        Approx(std::sqrt(0.02 / m1 / 2) * 20).epsilon(1e-12));
+  // Absolute when a group's mean has another sign than y: variances 2 ({-1, 1}) and 2 ({2, 4})
+  CHECK(replicate_sd_of_mean({{-1, 1}, {2, 4}}, 3, 5) == Approx(std::sqrt(2 / m1 / 3)).epsilon(1e-12));
+  CHECK(std::isnan(replicate_sd_of_mean({{1}, {2}}, 3, 1)));
+  CHECK(std::isnan(replicate_sd_of_mean({}, 3, 1)));
+  // 200 design points of 3 replicates with a 10 % coefficient of variation about means 1..200: the sd of
+  // a 3-seed mean at y = 50 is 0.1 x 50 / sqrt(3) = 2.89. The median of 200 chi^2_2 variances has a
+  // relative standard error of about 1/(f(m) m sqrt(4 N)) ~ 1/(0.5 x 0.69 x 28) = 10 % in the variance,
+  // 5 % in the sd; Wilson-Hilferty's median is 1.3 % off for nu = 2: 18 % is over 3 se
   std::mt19937 rng(7);
-  std::normal_distribution<double> g(0, 2);
+  std::normal_distribution<double> g(0, 1);
   std::vector<std::vector<double>> groups;
-  for (int p = 0; p < 200; ++p) groups.push_back({100.0 * p + g(rng), 100.0 * p + g(rng), 100.0 * p + g(rng)});
-  CHECK(pooled_sd_of_mean(groups, 3) == Approx(2 / std::sqrt(3.0)).epsilon(0.12));
+  for (int p = 1; p <= 200; ++p) groups.push_back({p * (1 + 0.1 * g(rng)), p * (1 + 0.1 * g(rng)), p * (1 + 0.1 * g(rng))});
+  CHECK(replicate_sd_of_mean(groups, 3, 50) == Approx(0.1 * 50 / std::sqrt(3.0)).epsilon(0.18));
+  // One design point in ten with ten times the scatter: the median barely moves (a pooled variance
+  // would grow by 0.1 x 99 = 11 times)
+  for (int p = 0; p < 200; p += 10)
+    for (double& v : groups[p]) v = (p + 1) + 10 * (v - (p + 1));
+  CHECK(replicate_sd_of_mean(groups, 3, 50) == Approx(0.1 * 50 / std::sqrt(3.0)).epsilon(0.25));
 }

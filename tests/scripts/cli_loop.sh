@@ -4,11 +4,14 @@
 # k1 = 2000 N/m. "hidden": the hysteretic normal contact switched on (Walton-Braun/Luding,
 # k2/k1 = 3); "control": the plain linear contact. Each gives a fitted dataset (per cycle the loading
 # and the unloading secant modulus and the irreversible strain: three curves against the cycle
-# number, 12 channels) and a held-out one (the same at 40 kPa). Noise: Gaussian, seeded, 5 % of each
-# modulus and 25 % of each irreversible strain; stated uncertainties 10 % and 50 % (the noise and the
-# specimen scatter, below). The loop calibrates k_n alone (the declared linear model), then:
+# number, 12 channels) and a held-out one (the same at 40 kPa). A measurement is the mean of three
+# specimens (truth seeds 11-13; CLI_LOOP_TRUTH_SEEDS), every model value the mean of three others
+# (the loop's --seeds 1,2,3; CLI_LOOP_SEEDS), so that no specimen is shared. Noise: Gaussian, seeded,
+# 5 % of each modulus and 25 % of each irreversible strain; stated uncertainties 7 % and 45 % (the
+# noise and the truth's specimen scatter, below). The loop calibrates k_n alone (the declared linear
+# model), then:
 #  - hidden: the residual must be structured, `hysteretic` must be among the three best-ranked by the
-#    trace and, of the three recalibrated (--try 3), have the lowest BIC; adding it must lower BIC and
+#    trace and, of those recalibrated (--try 3), have the lowest BIC; adding it must lower BIC and
 #    the held-out chi^2, and the fitted k2/k1 must be 3 within the tolerance below; `hertz` (which
 #    replaces the declared k_n by the modulus) must be among the three, fitted with E alone;
 #  - hidden: every candidate of assets/candidates/compression.yaml is traced (its signature run on this
@@ -45,13 +48,13 @@ assert len({len(r) for r in runs}) == 1, "the truth specimens ran different numb
 rows = [{k: (v if k == "cycle" else sum(float(r[i][k]) for r in runs) / len(runs)) for k, v in runs[0][i].items()}
         for i in range(len(runs[0]))]
 rng = random.Random(int(sys.argv[3]))
-# (column, noise, uncertainty): the noise added to each value, and the stated standard uncertainty =
-# the noise and the specimen scatter of this 300-granule bed combined: between two runs at k = 2000
-# and 2100 N/m the moduli of a cycle differ by up to 9 % (7.34e5 vs 8.03e5 Pa, loading, cycle 1) and
-# the irreversible strain by a factor 1.8 (0.0023 vs 0.0013, cycle 2); under the hysteretic law the
-# loading modulus of cycle 1 ranges 7.5e5 - 9.7e5 Pa over four runs near the fit
-for col, noise, unc in (("modulus_loading_Pa", 0.05, 0.10), ("modulus_unloading_Pa", 0.05, 0.10),
-                        ("irreversible_strain", 0.25, 0.50)):
+# (column, noise, uncertainty): the noise added to each value, and the stated standard uncertainty of
+# the measurement = the noise and the scatter of a mean of three specimens combined (the model's own
+# scatter is the loop's: it measures it from its replicates). One specimen's sd over six seeds (11-13,
+# 21-23; relative, per cycle): moduli 3-12 %, irreversible strain 6-63 %; a mean of three: up to 7 % and
+# 36 %; with the noise (5 %, 25 %): 7 % (moduli) and 45 % (irreversible strain)
+for col, noise, unc in (("modulus_loading_Pa", 0.05, 0.07), ("modulus_unloading_Pa", 0.05, 0.07),
+                        ("irreversible_strain", 0.25, 0.45)):
     with open(f"{sys.argv[2]}/{col}.csv", "w") as f:
         f.write(f"cycle,{col},uncertainty\n")
         for r in rows:
@@ -137,12 +140,13 @@ print("hidden: simulations", h["simulations"], "; control: simulations", c["simu
 print("control:", c["residual_before"]["all fitted"]["verdict"], c["residual_before"]["all fitted"]["reasons"],
       "chi2 %.2f dof %d" % (c["residual_before"]["all fitted"]["chi2"], c["residual_before"]["all fitted"]["dof"]))
 assert rb["verdict"] == "structured", rb
-# --try 3: the three best-ranked are recalibrated and the lowest BIC is judged. The trace's cosines of
-# the first three are close (hysteretic 0.962, hertz 0.944, capillary 0.902 when this was set up), so
-# the check is that hysteretic is among them and wins on BIC after its fit (8.6 against 31.3 for hertz)
+# --try 3: the three best-ranked that match (cosine >= 0.5) are recalibrated and the lowest BIC is
+# judged. The trace's order of the first two or three changes with the specimens (hysteretic or hertz
+# first), so the check is that hysteretic is among them and wins on BIC after its fit
 rc3 = h["recalibrated"]
 print("hidden: recalibrated", [(t["name"], t["parameters"], round(t["chi2"], 1), round(t["BIC"], 1)) for t in rc3])
-assert [t["name"] for t in rc3] == [r["name"] for r in h["ranking"][:3]], (rc3, h["ranking"])
+matching = [r["name"] for r in h["ranking"] if r["cosine"] >= 0.5][:3]
+assert [t["name"] for t in rc3] == matching, (rc3, h["ranking"])
 assert min(rc3, key=lambda t: t["BIC"])["name"] == "hysteretic", rc3
 assert h["added"] == "hysteretic", h["conclusion"]
 # hertz replaces the declared k_n: its second fit has the modulus alone (p = 1), within its range
