@@ -110,7 +110,10 @@ ResidualStructure residual_structure(const std::vector<double>& r, const std::ve
     s.runs_expected = 2.0 * np * nm / N + 1;
     const double var = 2.0 * np * nm * (2.0 * np * nm - N) / (N * N * (N - 1));
     s.runs_z = var > 0 ? (s.runs - s.runs_expected) / std::sqrt(var) : kNaN;
-    if (std::isfinite(s.runs_z) && s.runs_z < -2.58) why.push_back(fmtv("%d sign runs, %.1f expected (z %.2f)", s.runs, s.runs_expected, s.runs_z));
+    // The runs test takes the channels as independent; those of one curve share their specimens (a
+    // stiffer specimen is stiffer in every cycle), so like signs cluster even where nothing is missing.
+    // Counted only when the residual is not smaller than its uncertainty (chi^2 >= dof).
+    if (std::isfinite(s.runs_z) && s.runs_z < -2.58 && s.chi2 >= s.dof) why.push_back(fmtv("%d sign runs, %.1f expected (z %.2f)", s.runs, s.runs_expected, s.runs_z));
   }
   if (s.p_chi2 < 0.01) why.insert(why.begin(), fmtv("chi^2 %.3g for %d dof (p = %.2g)", s.chi2, s.dof, s.p_chi2));
   s.structured = !why.empty();

@@ -83,6 +83,13 @@ TEST_CASE("residual structure: chi-square tail and the runs test", "[loop]") {
   CHECK(st.runs_expected == Approx(2.0 * 6 * 5 / 11 + 1));
   CHECK(st.runs_z < -2.58);
   CHECK(st.structured);
+  // The same signs at 0.8 of the size (chi^2 6.4 < 10 dof): the runs are as few, but residuals smaller
+  // than their uncertainty are not read as structure (correlated channels cluster their signs)
+  for (double& v : blocks) v *= 0.8;
+  st = residual_structure(blocks, x, b, g, 1);
+  CHECK(st.runs == 2);
+  CHECK(st.runs_z < -2.58);
+  CHECK(!st.structured);
 }
 
 TEST_CASE("signature match: the missing effect is found through a parameter that mimics part of it", "[loop]") {
