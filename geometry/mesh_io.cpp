@@ -100,6 +100,47 @@ bool is_ascii_stl(const std::vector<unsigned char>& head, std::uintmax_t size) {
 // Binary STL checked before assimp sees it: assimp may accept a truncated file, and it would pass NaN
 // coordinates on to its vertex welding. Checks the header's triangle count against the file size and
 // every coordinate for finiteness.
+// OFF and PLY headers announce element counts, and assimp allocates them before it reads the elements
+// (found by tests/fuzz/fuzz_mesh.cpp: an OFF file announcing 8 999 999 910 vertices made it ask for
+// 49 GB and the process died). Each element takes at least one byte of the file, so a count larger
+// than the file is refused here, naming it.
+void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(path, "cannot open the file for reading");
+  auto refuse = [&](const std::string& what, const std::string& count) {
+    fail(path, "the header announces " + count + " " + what + ", more than a file of " + std::to_string(size) +
+                   " bytes can hold");
+  };
+  auto too_many = [&](const std::string& tok) {  // a count that is not a number is left to assimp
+    if (tok.empty() || !std::all_of(tok.begin(), tok.end(), [](unsigned char c) { return std::isdigit(c); })) return false;
+    return tok.size() > 19 || std::stoull(tok) > size;
+  };
+  std::string line;
+  if (ply) {  // "element NAME COUNT" lines until end_header
+    for (int n = 0; n < 10000 && std::getline(in, line); ++n) {
+      std::istringstream ls(line);
+      std::string key, name, count;
+      ls >> key;
+      if (key == "end_header") return;
+      if (key == "element" && (ls >> name >> count) && too_many(count)) refuse("'" + name + "' elements", count);
+    }
+    return;
+  }
+  // OFF: an optional keyword (OFF, COFF, NOFF, ...), comments after '#', then vertex, face, edge counts
+  const char* what[] = {"vertices", "faces", "edges"};
+  int k = 0;
+  for (int n = 0; n < 10000 && k < 3 && std::getline(in, line); ++n) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream ls(line);
+    std::string tok;
+    while (k < 3 && ls >> tok) {
+      if (k == 0 && tok.find("OFF") != std::string::npos && !std::isdigit(static_cast<unsigned char>(tok[0]))) continue;
+      if (too_many(tok)) refuse(what[k], tok);
+      ++k;
+    }
+  }
+}
+
 void precheck_binary_stl(const std::string& path, std::uintmax_t size) {
   if (size < kStlHeaderBytes) {
     std::ostringstream m;
@@ -206,6 +247,7 @@ TriMesh load_mesh(const std::string& path, const MeshPlacement& placement) {
     if (!in) fail(path, "cannot read the file");
     if (!is_ascii_stl(head, size)) precheck_binary_stl(path, size);
   }
+  if (ext == ".off" || ext == ".ply") precheck_counts(path, size, ext == ".ply");
 
   // Read with assimp: triangulate, drop points and lines, drop normals/uvs/colours. No
   // aiProcess_JoinIdenticalVertices: its epsilon is absolute, in file units, and applied unevenly (seen

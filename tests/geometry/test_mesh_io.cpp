@@ -305,9 +305,10 @@ TEST_CASE("load_mesh names the file and the defect for every bad file", "[mesh_i
   SECTION("OFF whose header promises more faces than it holds") {
     // Found by tests/fuzz/fuzz_mesh.cpp: assimp's OFF importer leaves faces without corners, and its
     // triangulation step then fails an assertion that aborted the program; assimp's own validation
-    // step now refuses the scene first
+    // step now refuses the scene first. 12 faces: fewer than the file's 61 bytes, so that the count
+    // check before assimp (the next test case) lets it through to assimp
     const std::string path = tmp().file("short.off");
-    write_text(path, "OFF\n8 62 1\n4 4 5 6 7\n4 0 1 5 4\n4 1 2 6 5\n4 2 3 7 6\n4 3 0 4 7\n");
+    write_text(path, "OFF\n8 12 1\n4 4 5 6 7\n4 0 1 5 4\n4 1 2 6 5\n4 2 3 7 6\n4 3 0 4 7\n");
     CHECK_THAT(mesh_error([&] { load_mesh(path); }), Catch::Contains("short.off") && Catch::Contains("unreadable"));
   }
   SECTION("garbage PLY") {
@@ -380,4 +381,21 @@ TEST_CASE("the mesh fuzzer's finds load or are refused, never crash", "[mesh_io]
     }
   }
   CHECK(files >= 3);
+}
+
+TEST_CASE("OFF and PLY headers announcing more elements than the file holds are refused before assimp", "[mesh_io]") {
+  // assimp allocates the announced counts first: 8 999 999 910 vertices asked it for 49 GB (found by
+  // tools/fuzz.sh; tests/fuzz/regressions/huge_vertex_count.off). Each element takes at least a byte.
+  const std::string off = tmp().file("huge.off"), off2 = tmp().file("huge_faces.off"), ply = tmp().file("huge.ply");
+  write_text(off, "OFF\n8999999910\n1 0 0\n1 1 0\n0 1 0\n");
+  write_text(off2, "OFF # a comment\n# another\n4 99999999 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n");
+  write_text(ply, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                  "element face 123456789012\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  CHECK_THROWS_WITH(load_mesh(off), Catch::Contains("huge.off") && Catch::Contains("announces 8999999910 vertices"));
+  CHECK_THROWS_WITH(load_mesh(off2), Catch::Contains("announces 99999999 faces"));
+  CHECK_THROWS_WITH(load_mesh(ply), Catch::Contains("announces 123456789012 'face' elements"));
+  // Counts the file can hold pass the check (the tetrahedron loads)
+  const std::string ok = tmp().file("tetra.off");
+  write_text(ok, "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  CHECK(load_mesh(ok).triangles.size() == 4);
 }
