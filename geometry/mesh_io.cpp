@@ -116,15 +116,25 @@ void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
     return tok.size() > 19 || std::stoull(tok) > size;
   };
   std::string line;
-  if (ply) {  // "element NAME COUNT" lines until end_header
+  if (ply) {
+    // "element NAME COUNT" lines until end_header; a header without end_header, or a property line that
+    // is not "property TYPE NAME" / "property list TYPE TYPE NAME", is refused too: assimp's PLY parser
+    // looped forever on one (found by tools/fuzz.sh: "property list uchar" and no end_header)
     for (int n = 0; n < 10000 && std::getline(in, line); ++n) {
       std::istringstream ls(line);
-      std::string key, name, count;
-      ls >> key;
-      if (key == "end_header") return;
-      if (key == "element" && (ls >> name >> count) && too_many(count)) refuse("'" + name + "' elements", count);
+      std::vector<std::string> t;
+      for (std::string w; ls >> w;) t.push_back(w);
+      if (t.empty()) continue;
+      const std::string at = "line " + std::to_string(n + 1) + " of the PLY header";
+      if (t[0] == "end_header") return;
+      if (t[0] == "element") {
+        if (t.size() != 3) fail(path, at + ": expected `element NAME COUNT`");
+        if (too_many(t[2])) refuse("'" + t[1] + "' elements", t[2]);
+      }
+      if (t[0] == "property" && !(t.size() == 3 && t[1] != "list") && !(t.size() == 5 && t[1] == "list"))
+        fail(path, at + ": expected `property TYPE NAME` or `property list COUNT_TYPE INDEX_TYPE NAME`");
     }
-    return;
+    fail(path, "the PLY header has no end_header line");
   }
   // OFF: an optional keyword (OFF, COFF, NOFF, ...), comments after '#', then vertex, face, edge counts
   const char* what[] = {"vertices", "faces", "edges"};
