@@ -117,9 +117,10 @@ void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
   };
   std::string line;
   if (ply) {
-    // "element NAME COUNT" lines until end_header; a header without end_header, or a property line that
-    // is not "property TYPE NAME" / "property list TYPE TYPE NAME", is refused too: assimp's PLY parser
-    // looped forever on one (found by tools/fuzz.sh: "property list uchar" and no end_header)
+    // "element NAME COUNT" lines until end_header; a header without end_header, an unknown keyword, or a
+    // property line that is not "property TYPE NAME" / "property list TYPE TYPE NAME", is refused too:
+    // assimp's PLY parser looped forever on one ("property list uchar" and no end_header) and crashed
+    // (SIGBUS) on another ("propderty float z"), both found by tools/fuzz.sh
     for (int n = 0; n < 10000 && std::getline(in, line); ++n) {
       std::istringstream ls(line);
       std::vector<std::string> t;
@@ -127,6 +128,10 @@ void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
       if (t.empty()) continue;
       const std::string at = "line " + std::to_string(n + 1) + " of the PLY header";
       if (t[0] == "end_header") return;
+      static const char* known[] = {"ply", "format", "comment", "obj_info", "element", "property"};
+      if (std::none_of(std::begin(known), std::end(known), [&](const char* k) { return t[0] == k; }))
+        fail(path, at + ": unknown keyword `" + t[0] + "` (a PLY header has ply, format, comment, obj_info, element, "
+                        "property, end_header)");
       if (t[0] == "element") {
         if (t.size() != 3) fail(path, at + ": expected `element NAME COUNT`");
         if (too_many(t[2])) refuse("'" + t[1] + "' elements", t[2]);

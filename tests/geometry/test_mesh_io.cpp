@@ -397,11 +397,15 @@ TEST_CASE("OFF and PLY headers announcing more elements than the file holds are 
   // A PLY header that never ends, or with a malformed list property, is refused (assimp's parser looped
   // forever on "property list uchar" without end_header: tests/fuzz/regressions/ply_no_end_header.ply)
   const std::string ply2 = tmp().file("no_end.ply"), ply3 = tmp().file("bad_list.ply");
-  write_text(ply2, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n0 0 0\n");
+  write_text(ply2, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n");  // ends in the header
   write_text(ply3, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
                    "element face 1\nproperty list uchar\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
   CHECK_THROWS_WITH(load_mesh(ply2), Catch::Contains("no_end.ply") && Catch::Contains("no end_header"));
   CHECK_THROWS_WITH(load_mesh(ply3), Catch::Contains("line 8 of the PLY header") && Catch::Contains("property list"));
+  const std::string ply4 = tmp().file("bad_keyword.ply");  // tests/fuzz/regressions/ply_bad_keyword.ply crashed assimp
+  write_text(ply4, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\npropderty float z\n"
+                   "end_header\n0 0 0\n1 0 0\n0 1 0\n");
+  CHECK_THROWS_WITH(load_mesh(ply4), Catch::Contains("line 6 of the PLY header") && Catch::Contains("unknown keyword `propderty`"));
   // Counts the file can hold pass the check (the tetrahedron loads)
   const std::string ok = tmp().file("tetra.off");
   write_text(ok, "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
