@@ -120,26 +120,87 @@ void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
     // "element NAME COUNT" lines until end_header; a header without end_header, an unknown keyword, or a
     // property line that is not "property TYPE NAME" / "property list TYPE TYPE NAME", is refused too:
     // assimp's PLY parser looped forever on one ("property list uchar" and no end_header) and crashed
-    // (SIGBUS) on another ("propderty float z"), both found by tools/fuzz.sh
-    for (int n = 0; n < 10000 && std::getline(in, line); ++n) {
+    // (SIGBUS) on others (an unknown keyword; a body line cut in two), all found by tools/fuzz.sh. An
+    // ASCII body is checked line by line against the header: each element's lines, each line's numbers
+    // (a list: its count, then as many), face indices within the vertices.
+    struct Element {
+      std::string name;
+      std::uintmax_t count = 0;
+      std::vector<bool> list;  // per property: a list?
+    };
+    std::vector<Element> elems;
+    bool ascii = false, ended = false;
+    int n = 0;
+    for (; n < 10000 && std::getline(in, line); ++n) {
       std::istringstream ls(line);
       std::vector<std::string> t;
       for (std::string w; ls >> w;) t.push_back(w);
       if (t.empty()) continue;
       const std::string at = "line " + std::to_string(n + 1) + " of the PLY header";
-      if (t[0] == "end_header") return;
+      if (t[0] == "end_header") {
+        ended = true;
+        break;
+      }
       static const char* known[] = {"ply", "format", "comment", "obj_info", "element", "property"};
       if (std::none_of(std::begin(known), std::end(known), [&](const char* k) { return t[0] == k; }))
         fail(path, at + ": unknown keyword `" + t[0] + "` (a PLY header has ply, format, comment, obj_info, element, "
                         "property, end_header)");
+      if (t[0] == "format") ascii = t.size() == 3 && t[1] == "ascii";
       if (t[0] == "element") {
         if (t.size() != 3) fail(path, at + ": expected `element NAME COUNT`");
         if (too_many(t[2])) refuse("'" + t[1] + "' elements", t[2]);
+        Element e;
+        e.name = t[1];
+        try {
+          e.count = std::stoull(t[2]);
+        } catch (const std::exception&) {
+          fail(path, at + ": the element count `" + t[2] + "` is not a number");
+        }
+        elems.push_back(e);
       }
-      if (t[0] == "property" && !(t.size() == 3 && t[1] != "list") && !(t.size() == 5 && t[1] == "list"))
-        fail(path, at + ": expected `property TYPE NAME` or `property list COUNT_TYPE INDEX_TYPE NAME`");
+      if (t[0] == "property") {
+        if (!(t.size() == 3 && t[1] != "list") && !(t.size() == 5 && t[1] == "list"))
+          fail(path, at + ": expected `property TYPE NAME` or `property list COUNT_TYPE INDEX_TYPE NAME`");
+        if (elems.empty()) fail(path, at + ": a property before any element");
+        elems.back().list.push_back(t[1] == "list");
+      }
     }
-    fail(path, "the PLY header has no end_header line");
+    if (!ended) fail(path, "the PLY header has no end_header line");
+    if (!ascii) return;
+    std::uintmax_t vertices = 0;
+    for (const Element& e : elems)
+      if (e.name == "vertex") vertices = e.count;
+    auto number = [](const std::string& w, double& v) {
+      char* end = nullptr;
+      v = std::strtod(w.c_str(), &end);
+      return end && *end == 0 && !w.empty();
+    };
+    for (const Element& e : elems)
+      for (std::uintmax_t k = 0; k < e.count; ++k) {
+        ++n;
+        if (!std::getline(in, line))
+          fail(path, "the PLY body ends after " + std::to_string(k) + " of the " + std::to_string(e.count) + " '" + e.name +
+                         "' elements the header announces");
+        const std::string at = "line " + std::to_string(n + 1) + " ('" + e.name + "' " + std::to_string(k) + ")";
+        std::istringstream ls(line);
+        std::vector<std::string> t;
+        for (std::string w; ls >> w;) t.push_back(w);
+        std::size_t i = 0;
+        for (bool is_list : e.list) {
+          double v = 0;
+          if (i >= t.size() || !number(t[i], v)) fail(path, at + ": expected a number for each property");
+          ++i;
+          if (!is_list) continue;
+          if (!(v >= 0 && v <= 255 && v == std::floor(v))) fail(path, at + ": a list's count must be 0-255");
+          for (int q = 0; q < static_cast<int>(v); ++q, ++i) {
+            double x = 0;
+            if (i >= t.size() || !number(t[i], x)) fail(path, at + ": the list is shorter than its count");
+            if (e.name == "face" && !(x >= 0 && x < double(vertices) && x == std::floor(x)))
+              fail(path, at + ": vertex index " + t[i] + " is not one of the " + std::to_string(vertices) + " vertices");
+          }
+        }
+        if (i != t.size()) fail(path, at + ": " + std::to_string(t.size()) + " numbers where the header asks for " + std::to_string(i));
+      }
   }
   // OFF: an optional keyword (OFF, COFF, NOFF, ...), comments after '#', then vertex, face, edge counts
   const char* what[] = {"vertices", "faces", "edges"};

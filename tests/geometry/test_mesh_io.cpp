@@ -315,7 +315,7 @@ TEST_CASE("load_mesh names the file and the defect for every bad file", "[mesh_i
     const std::string path = tmp().file("garbage.ply");
     write_text(path, "ply\nformat ascii 1.0\nelement vertex 3\nend_header\nnot numbers at all\n");
     CHECK_THAT(mesh_error([&] { load_mesh(path); }),
-               Catch::Contains("garbage.ply") && (Catch::Contains("unreadable") || Catch::Contains("no triangles")));
+               Catch::Contains("garbage.ply") && Catch::Contains("line 5 ('vertex' 0): 4 numbers where the header asks for 0"));
   }
 }
 
@@ -406,6 +406,17 @@ TEST_CASE("OFF and PLY headers announcing more elements than the file holds are 
   write_text(ply4, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\npropderty float z\n"
                    "end_header\n0 0 0\n1 0 0\n0 1 0\n");
   CHECK_THROWS_WITH(load_mesh(ply4), Catch::Contains("line 6 of the PLY header") && Catch::Contains("unknown keyword `propderty`"));
+  // An ASCII body checked against its header: a vertex line cut short, a face index out of range
+  // (assimp crashed with SIGBUS on a body line cut in two: found by tools/fuzz.sh)
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::string ply5 = tmp().file("cut.ply"), ply6 = tmp().file("index.ply"), ply7 = tmp().file("tri.ply");
+  write_text(ply5, head + "0 0 0\n1 0\n0 1 0\n3 0 1 2\n");
+  write_text(ply6, head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
+  write_text(ply7, head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  CHECK_THROWS_WITH(load_mesh(ply5), Catch::Contains("line 11 ('vertex' 1): expected a number for each property"));
+  CHECK_THROWS_WITH(load_mesh(ply6), Catch::Contains("line 13 ('face' 0): vertex index 3 is not one of the 3 vertices"));
+  CHECK(load_mesh(ply7).triangles.size() == 1);
   // Counts the file can hold pass the check (the tetrahedron loads)
   const std::string ok = tmp().file("tetra.off");
   write_text(ok, "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
