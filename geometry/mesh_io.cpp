@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -126,8 +127,21 @@ void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
     struct Element {
       std::string name;
       std::uintmax_t count = 0;
-      std::vector<bool> list;  // per property: a list?
+      std::vector<bool> list;           // per property: a list?
+      std::vector<int> bytes, count_bytes;  // per property: its (or its items') size; a list's count's size (0: none)
+      std::vector<bool> real, is_signed;  // per property: floating point? a signed integer?
     };
+    // The PLY scalar types (Bourke's PLY specification and its sized aliases, as assimp reads them)
+    auto type_size = [](const std::string& t) {
+      static const std::pair<const char*, int> types[] = {
+          {"char", 1},  {"uchar", 1},  {"int8", 1},  {"uint8", 1},   {"short", 2},   {"ushort", 2},  {"int16", 2},
+          {"uint16", 2}, {"int", 4},   {"uint", 4},  {"int32", 4},   {"uint32", 4},  {"float", 4},   {"float32", 4},
+          {"double", 8}, {"float64", 8}};
+      for (const auto& [name, n] : types)
+        if (t == name) return n;
+      return 0;
+    };
+    bool little = true;
     std::vector<Element> elems;
     bool ascii = false, ended = false;
     int n = 0;
@@ -145,7 +159,12 @@ void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
       if (std::none_of(std::begin(known), std::end(known), [&](const char* k) { return t[0] == k; }))
         fail(path, at + ": unknown keyword `" + t[0] + "` (a PLY header has ply, format, comment, obj_info, element, "
                         "property, end_header)");
-      if (t[0] == "format") ascii = t.size() == 3 && t[1] == "ascii";
+      if (t[0] == "format") {
+        if (t.size() != 3 || (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian"))
+          fail(path, at + ": expected `format ascii|binary_little_endian|binary_big_endian VERSION`");
+        ascii = t[1] == "ascii";
+        little = t[1] != "binary_big_endian";
+      }
       if (t[0] == "element") {
         if (t.size() != 3) fail(path, at + ": expected `element NAME COUNT`");
         if (too_many(t[2])) refuse("'" + t[1] + "' elements", t[2]);
@@ -162,14 +181,78 @@ void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
         if (!(t.size() == 3 && t[1] != "list") && !(t.size() == 5 && t[1] == "list"))
           fail(path, at + ": expected `property TYPE NAME` or `property list COUNT_TYPE INDEX_TYPE NAME`");
         if (elems.empty()) fail(path, at + ": a property before any element");
-        elems.back().list.push_back(t[1] == "list");
+        const bool is_list = t[1] == "list";
+        const std::string& type = is_list ? t[3] : t[1];
+        const int nb = type_size(type), cb = is_list ? type_size(t[2]) : 0;
+        if (nb == 0 || (is_list && cb == 0))
+          fail(path, at + ": unknown property type `" + (nb == 0 ? type : t[2]) +
+                         "` (char, uchar, short, ushort, int, uint, float, double, or int8 ... float64)");
+        auto real = [](const std::string& x) { return x == "float" || x == "float32" || x == "double" || x == "float64"; };
+        if (is_list && real(t[2])) fail(path, at + ": a list's count type must be an integer type, not `" + t[2] + "`");
+        if (is_list && real(type) && elems.back().name == "face")
+          fail(path, at + ": a face's vertex indices must have an integer type, not `" + type + "`");
+        elems.back().list.push_back(is_list);
+        elems.back().bytes.push_back(nb);
+        elems.back().count_bytes.push_back(cb);
+        elems.back().real.push_back(real(type));
+        elems.back().is_signed.push_back(type == "char" || type == "int8" || type == "short" || type == "int16" ||
+                                         type == "int" || type == "int32");
       }
     }
     if (!ended) fail(path, "the PLY header has no end_header line");
-    if (!ascii) return;
     std::uintmax_t vertices = 0;
     for (const Element& e : elems)
       if (e.name == "vertex") vertices = e.count;
+    if (!ascii) {
+      // A binary body is walked element by element: every list's count and every face's indices read (in the
+      // header's byte order), so that a body cut short or an index outside the vertices is refused here (assimp
+      // read past its buffer or crashed on such bodies: the class of tools/fuzz.sh's ASCII finds, in binary).
+      const std::vector<char> body((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      std::size_t at = 0;
+      auto read_int = [&](int nb, bool is_signed, std::int64_t& v) {  // an integer of nb <= 4 bytes; false past the end
+        if (body.size() - at < static_cast<std::size_t>(nb)) return false;
+        std::uint64_t u = 0;
+        for (int b = 0; b < nb; ++b) {
+          const auto byte = static_cast<unsigned char>(body[at + (little ? b : nb - 1 - b)]);
+          u |= std::uint64_t(byte) << (8 * b);
+        }
+        at += static_cast<std::size_t>(nb);
+        if (is_signed && ((u >> (8 * nb - 1)) & 1u)) u |= ~std::uint64_t(0) << (8 * nb);  // sign-extend
+        v = static_cast<std::int64_t>(u);
+        return true;
+      };
+      for (const Element& e : elems)
+        for (std::uintmax_t k = 0; k < e.count; ++k) {
+          const std::string where = "the PLY body's '" + e.name + "' " + std::to_string(k) + " (byte " +
+                                    std::to_string(at) + " after the header)";
+          for (std::size_t q = 0; q < e.list.size(); ++q) {
+            if (!e.list[q]) {
+              if (body.size() - at < static_cast<std::size_t>(e.bytes[q]))
+                fail(path, where + ": the body ends early (" + std::to_string(e.count) + " '" + e.name + "' announced)");
+              at += static_cast<std::size_t>(e.bytes[q]);
+              continue;
+            }
+            std::int64_t c = 0;
+            if (!read_int(e.count_bytes[q], false, c))
+              fail(path, where + ": the body ends early (" + std::to_string(e.count) + " '" + e.name + "' announced)");
+            if (c < 0 || c > 255) fail(path, where + ": a list's count " + std::to_string(c) + " is not 0-255");
+            if (e.name != "face" || e.real[q]) {
+              if (body.size() - at < static_cast<std::size_t>(c) * static_cast<std::size_t>(e.bytes[q]))
+                fail(path, where + ": the body ends inside a list");
+              at += static_cast<std::size_t>(c) * static_cast<std::size_t>(e.bytes[q]);
+              continue;
+            }
+            for (std::int64_t i = 0; i < c; ++i) {
+              std::int64_t idx = 0;
+              if (!read_int(e.bytes[q], e.is_signed[q], idx)) fail(path, where + ": the body ends inside a list");
+              if (idx < 0 || static_cast<std::uintmax_t>(idx) >= vertices)
+                fail(path, where + ": vertex index " + std::to_string(idx) + " is not one of the " + std::to_string(vertices) +
+                               " vertices");
+            }
+          }
+        }
+      return;
+    }
     auto number = [](const std::string& w, double& v) {
       char* end = nullptr;
       v = std::strtod(w.c_str(), &end);

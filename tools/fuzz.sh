@@ -27,6 +27,7 @@ for f in assets/meshes/box_cavity.stl assets/meshes/feed_shoe.stl assets/meshes/
 done
 { printf '\x01'; cat tests/fuzz/seeds/cube.obj; } > $b/seeds/mesh/cube.obj
 { printf '\x02'; cat tests/fuzz/seeds/cube.ply; } > $b/seeds/mesh/cube.ply
+{ printf '\x02'; cat tests/fuzz/seeds/cube_binary.ply; } > $b/seeds/mesh/cube_binary.ply
 { printf '\x03'; cat tests/fuzz/seeds/cube.off; } > $b/seeds/mesh/cube.off
 # Checkpoint seeds (see tests/fuzz/fuzz_checkpoint.cpp): mode byte, then 5-byte edits (offset, XOR byte)
 printf '\x00' > $b/seeds/checkpoint/unchanged

@@ -417,6 +417,43 @@ TEST_CASE("OFF and PLY headers announcing more elements than the file holds are 
   CHECK_THROWS_WITH(load_mesh(ply5), Catch::Contains("line 11 ('vertex' 1): expected a number for each property"));
   CHECK_THROWS_WITH(load_mesh(ply6), Catch::Contains("line 13 ('face' 0): vertex index 3 is not one of the 3 vertices"));
   CHECK(load_mesh(ply7).triangles.size() == 1);
+  // A binary body walked against its header, in either byte order: cut short, an index out of range, valid
+  auto binary_ply = [](bool little, const std::string& index_type, std::int64_t last_index, std::size_t cut) {
+    std::string h = std::string("ply\nformat ") + (little ? "binary_little_endian" : "binary_big_endian") +
+                    " 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                    "element face 1\nproperty list uchar " + index_type + " vertex_indices\nend_header\n";
+    std::string b;
+    auto put = [&](std::uint64_t v, int n) {
+      for (int k = 0; k < n; ++k) b.push_back(static_cast<char>((v >> (8 * (little ? k : n - 1 - k))) & 0xff));
+    };
+    const float xyz[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    for (float f : xyz) {
+      std::uint32_t u;
+      std::memcpy(&u, &f, 4);
+      put(u, 4);
+    }
+    const int nb = index_type == "uchar" ? 1 : index_type == "ushort" ? 2 : 4;
+    put(3, 1);
+    put(0, nb);
+    put(1, nb);
+    put(static_cast<std::uint64_t>(last_index), nb);
+    return h + b.substr(0, b.size() - cut);
+  };
+  const std::string b1 = tmp().file("bin_le.ply"), b2 = tmp().file("bin_be.ply"), b3 = tmp().file("bin_cut.ply"),
+                    b4 = tmp().file("bin_index.ply"), b5 = tmp().file("bin_neg.ply"), b6 = tmp().file("bin_type.ply");
+  write_text(b1, binary_ply(true, "int", 2, 0));
+  write_text(b2, binary_ply(false, "uint", 2, 0));
+  write_text(b3, binary_ply(true, "int", 2, 3));
+  write_text(b4, binary_ply(false, "ushort", 3, 0));
+  write_text(b5, binary_ply(true, "int", -1, 0));
+  write_text(b6, "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty flaot x\nend_header\n");
+  CHECK(load_mesh(b1).triangles.size() == 1);
+  CHECK(load_mesh(b2).triangles.size() == 1);
+  CHECK_THROWS_WITH(load_mesh(b3), Catch::Contains("bin_cut.ply") && Catch::Contains("'face' 0") &&
+                                       Catch::Contains("the body ends inside a list"));
+  CHECK_THROWS_WITH(load_mesh(b4), Catch::Contains("'face' 0") && Catch::Contains("vertex index 3 is not one of the 3 vertices"));
+  CHECK_THROWS_WITH(load_mesh(b5), Catch::Contains("vertex index -1 is not one of the 3 vertices"));
+  CHECK_THROWS_WITH(load_mesh(b6), Catch::Contains("line 4 of the PLY header") && Catch::Contains("unknown property type `flaot`"));
   // Counts the file can hold pass the check (the tetrahedron loads)
   const std::string ok = tmp().file("tetra.off");
   write_text(ok, "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
