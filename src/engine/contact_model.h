@@ -99,6 +99,13 @@ inline void rotate_into_plane(Vec3& v, const Vec3& n) {
   double q = dot(v, n);
   if (q == 0.0) return;
   double v2 = norm2(v);
+  // A vector so short that its square underflows (|v| < 1e-154: a rolling spring capped at a contact's
+  // vanishing normal force) has no direction to keep: x would be 0/0 and the granule NaN (found in a
+  // shear cell with frictionless granules and walls). Such a spring is forgotten.
+  if (v2 == 0.0) {
+    v = Vec3{};
+    return;
+  }
   v -= q * n;
   double x = q * q / v2;
   v *= x < 1e-5 ? 1.0 + x * (0.5 + 0.375 * x) : 1.0 / std::sqrt(std::max(1.0 - x, 1e-300));

@@ -69,3 +69,20 @@ TEST_CASE("a bad slot combination is refused at start-up with the reason", "[con
   ContactLawConfig l = law(RollingLaw::epsd, TangentialLaw::none);
   CHECK_THROWS_WITH(ContactModel::validate(l), Catch::Contains("rolling resistance needs a tangential model"));
 }
+
+TEST_CASE("a history vector whose square underflows is forgotten, not turned into NaN", "[contact][friction]") {
+  // rotate_into_plane divides (v.n)^2 by |v|^2: both underflow to 0 for |v| < 1e-154, and 0/0 made a
+  // granule NaN in a shear cell of frictionless granules and walls (a rolling spring capped at a
+  // vanishing normal force). Such a vector has no direction to keep: it becomes zero.
+  const Vec3 n{0, 0, 1};
+  Vec3 tiny{1e-170, 0, 1e-170};
+  rotate_into_plane(tiny, n);
+  CHECK(std::isfinite(tiny.x));
+  CHECK(std::isfinite(tiny.z));
+  CHECK(norm(tiny) == 0.0);
+  // An ordinary vector keeps its length and loses its normal part (the usual case, unchanged)
+  Vec3 v{3e-6, 0, 4e-6};
+  rotate_into_plane(v, n);
+  CHECK(v.z == Approx(0).margin(1e-20));
+  CHECK(norm(v) == Approx(5e-6).epsilon(1e-12));
+}
