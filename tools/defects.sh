@@ -39,6 +39,9 @@ defects=(
   "hysteretic spring unloads along k1|src/engine/contact_model.h|      const double k2 = c.k2_over_k1 * k1;|      const double k2 = k1;|test_engine"
   "hysteretic delta_max read with the pair's sign|src/engine/contact_model.h|    const double k1 = c.kn, dmax = std::fabs(h[0]);|    const double k1 = c.kn, dmax = h[0];|test_engine"
   "hysteretic time step from k1|src/engine/contact_model.cpp|    if (law_.normal == NormalLaw::hysteretic) k_normal = c.k2_over_k1 * c.kn;  // unloading: the stiffer|    (void)0;|test_engine"
+  "air drag on a parcel without the alpha^3 of its real granules|src/engine/fluid.cpp|      stokes_per_r_(a.drag_correction * 3.0 * M_PI * a.viscosity_pa_s * 2.0 * a.coarse_grain * a.coarse_grain),|      stokes_per_r_(a.drag_correction * 3.0 * M_PI * a.viscosity_pa_s * 2.0 / a.coarse_grain),|test_engine"
+  "Schiller-Naumann exponent 0.697|src/engine/fluid.cpp|  if (re < 1000.0) return 1.0 + 0.15 * std::pow(re, 0.687);  // Schiller & Naumann 1933|  if (re < 1000.0) return 1.0 + 0.15 * std::pow(re, 0.697);|test_engine"
+  "buoyancy along gravity|src/engine/fluid.cpp|      buoyancy_per_volume_(-a.density_kg_m3 * gravity) {}|      buoyancy_per_volume_(a.density_kg_m3 * gravity) {}|test_engine"
 )
 
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/tiledem-defects.XXXXXX")

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "contact_params.h"
+#include "fluid.h"
 #include "sieve.h"
 #include "vec3.h"
 
@@ -177,6 +178,9 @@ struct CaseConfig {
   TimeStepConfig time_step;
   NeighbourConfig neighbour;
   Vec3 gravity{0, 0, -9.81};     // m/s^2
+  // air: the gas's drag and buoyancy on the granules (src/engine/fluid.h; drag none: vacuum). Its
+  // coarse_grain is set by the scale transform.
+  AirConfig air;
   Vec3 domain_lo{-1, -1, -1}, domain_hi{1, 1, 1};  // granules leaving this box are removed, m
   std::uint64_t seed = 1;
   // scale.coarse_grain: alpha = simulated / real granule diameter (1: none). A loaded case has had the

@@ -701,6 +701,26 @@ void read_observers(Context& ctx, const MapReader& root, CaseConfig& cfg) {
   cfg.output.observers = list;
 }
 
+// The gas (`air`): its properties are refused without a drag law, which would leave them unused
+void read_air(Context& ctx, const MapReader& root, CaseConfig& cfg) {
+  MapReader a = root.map("air");
+  const std::string law = a.str("drag");
+  const std::vector<std::string>& names = drag_law_names();
+  const auto it = std::find(names.begin(), names.end(), law);
+  if (it == names.end()) throw std::logic_error("air.drag: a value the schema let through");
+  cfg.air.drag = static_cast<DragLaw>(it - names.begin());
+  cfg.air.viscosity_pa_s = a.number("viscosity_Pa_s");
+  cfg.air.density_kg_m3 = a.number("density_kg_m3");
+  cfg.air.velocity_m_s = a.vec3("velocity_m_s");
+  cfg.air.drag_correction = a.number("drag_correction");
+  if (cfg.air.drag != DragLaw::none) return;
+  for (const char* k : {"viscosity_Pa_s", "density_kg_m3", "velocity_m_s", "drag_correction"})
+    if (a.has(k))
+      ctx.add(a.at(k), a.path(k),
+              std::string("`") + k + "` is used only with a drag law: add `air.drag: schiller_naumann` (or `stokes`), "
+              "or leave it out (`air.drag` is `none`: no gas)");
+}
+
 void read_run_control(Context& ctx, const MapReader& root, CaseConfig& cfg) {
   MapReader o = root.map("output");
   cfg.output.dir = o.str("dir");
@@ -719,6 +739,7 @@ void read_run_control(Context& ctx, const MapReader& root, CaseConfig& cfg) {
   cfg.neighbour.sort_every = static_cast<int>(n.integer("sort_every"));
 
   cfg.gravity = root.vec3("gravity_m_s2");
+  read_air(ctx, root, cfg);
   cfg.seed = static_cast<std::uint64_t>(root.integer("seed"));
   cfg.coarse_grain = root.map("scale").number("coarse_grain");
 }

@@ -220,7 +220,15 @@ struct Runner::Impl {
   std::vector<std::string> observer_names;          // their kinds, for checkpoints
   bool restarted = false;
   double session_wall0 = 0;   // wall clock when run() started the loop, s
+  std::int64_t session_step0 = 0;  // the engine step then
   double stage_wall0 = 0;     // wall clock when the current stage (or its continuation) started, s
+  EngineTimers stage_tm0;     // the engine's section timers then
+  int stage_builds0 = 0;      // and its neighbour-list builds
+  void mark_stage_clock() {
+    stage_wall0 = wall_clock();
+    stage_tm0 = eng->timers();
+    stage_builds0 = eng->neighbours().builds;
+  }
 
   // Messages. While a progress bar shares the terminal they go through it: the bar line is erased,
   // the message printed, and the bar redrawn below it at the next update.
@@ -292,6 +300,7 @@ void Runner::Impl::build() {
   EngineSettings es;
   es.skin = cfg.neighbour.skin_m ? *cfg.neighbour.skin_m : 0.1 * std::min(sieve->d_min(), 2 * r_min);
   es.gravity = cfg.gravity;
+  es.air = cfg.air;
   es.domain_lo = cfg.domain_lo;
   es.domain_hi = cfg.domain_hi;
   eng = std::make_unique<Engine>(model, es);
@@ -406,6 +415,16 @@ void Runner::Impl::set_time_step() {
     } catch (const ConfigError& e) {
       throw ConfigError(cfg.file + ": time_step.safety: " + e.what());
     }
+  }
+  // The gas's drag is explicit at the half-step velocity (src/engine/fluid.h): stable for dt < 2 tau_eff
+  // and first-order accurate in dt / tau_eff; dt <= tau_p / (200 C) keeps it stable up to Re = 1000
+  if (cfg.air.drag != DragLaw::none) {
+    const double tau = AirForce(cfg.air, cfg.gravity).response_time(rho, r_min);
+    if (dt > tau / 200)
+      throw ConfigError(cfg.file + ": air: the time step " + fmt("%.4g", dt) + " s is above 1/200 of the drag response time " +
+                        "rho_p d^2 / (18 mu C) = " + fmt("%.4g", tau) + " s of " + lightest +
+                        " (the explicit drag would be inaccurate or unstable): check air.viscosity_Pa_s (Pa s, air 1.81e-5) "
+                        "and air.drag_correction, or use a smaller time_step.dt_s");
   }
   check_time_step(nullptr);
 }
@@ -763,6 +782,17 @@ void Runner::Impl::end_stage(const std::string& reason) {
   if (ss.left_domain > 0)
     say("warning: [" + sc.name + "] " + std::to_string(ss.left_domain) + " granule" + (ss.left_domain == 1 ? "" : "s") +
         " left the domain (`domain.lo_m`, `domain.hi_m`) and were removed: through an opening, or through a wall?");
+  {  // the stage's share of each engine section (this session's part of it), as the run's breakdown
+    const EngineTimers& tm = eng->timers();
+    const double wall_s = wall_clock() - stage_wall0;
+    const std::int64_t steps = eng->steps() - std::max(ctx->stage_step0, session_step0);
+    const int builds = eng->neighbours().builds - stage_builds0;
+    auto pc = [&](double a, double b) { return fmt("%.1f", wall_s > 0 ? 100.0 * (a - b) / wall_s : 0.0); };
+    say("  loop: neighbour " + pc(tm.neighbour, stage_tm0.neighbour) + " %, pair " + pc(tm.pair, stage_tm0.pair) +
+        " %, wall " + pc(tm.wall, stage_tm0.wall) + " %, integrate " + pc(tm.integrate, stage_tm0.integrate) +
+        " % of " + fmt("%.1f", wall_s) + " s; " + std::to_string(builds) + " list builds (" +
+        fmt("%.1f", steps > 0 ? 1000.0 * builds / (double)steps : 0.0) + " per 1000 steps)");
+  }
   stages[static_cast<std::size_t>(stage())]->end(*ctx);
   for (std::size_t w = 0; w < walls.size(); ++w) {
     Wall& wall = *eng->walls()[w];
@@ -776,7 +806,7 @@ void Runner::Impl::end_stage(const std::string& reason) {
   ++stage();
   st.stage_started = false;
   st.stage_wall_before = 0;
-  stage_wall0 = wall_clock();
+  mark_stage_clock();
 }
 
 // The current stage's removals: the totals so far less those of the stages before.
@@ -986,7 +1016,8 @@ RunResult Runner::run() {
   Progress progress(po);
   m.clear_line = progress.is_terminal() && m.log == &std::cout && ::isatty(STDOUT_FILENO);
   m.session_wall0 = wall_clock();
-  m.stage_wall0 = m.session_wall0;
+  m.mark_stage_clock();
+  m.session_step0 = m.eng->steps();
   const double ps0 = m.counters.particle_steps;
   RunContext& ctx = *m.ctx;
 

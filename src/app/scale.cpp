@@ -27,6 +27,9 @@ CaseConfig apply_scale(const CaseConfig& real) {
     st.ke_per_granule_j *= a * a * a;
     if (st.kn_n_m) *st.kn_n_m *= a;
   }
+  // Drag by the gas: a simulated granule is alpha^3 real ones of diameter d_sim / alpha, each dragged
+  // at the same slip (the CFD-DEM parcel rule): the engine takes the real diameter from alpha
+  sim.air.coarse_grain = a;
   for (SourceConfig& s : sim.sources)
     if (s.count > 0) s.count = std::max<std::int64_t>(1, std::llround(static_cast<double>(s.count) / (a * a * a)));
   return sim;

@@ -25,6 +25,13 @@
 //     relative gap s / d, and the rupture distance (1 + theta/2) V^(1/3) is alpha times the real one: the
 //     adhesive force grows with d^2 as Thakur et al. require; the contact angle is kept)
 //   - friction, rolling friction, rolling damping ratio, restitution, kt_over_kn: dimensionless, kept
+//   - drag by the interstitial air (`air`, src/engine/fluid.h): a simulated granule of diameter alpha d
+//     stands for alpha^3 real granules of diameter d, so its drag is alpha^3 times the drag on one real
+//     granule at the same slip, F = alpha^3 C 3 pi mu d (u - v) f(Re_d), Re_d = rho_f |u - v| d / mu
+//     with d = d_sim / alpha (the transform sets air.coarse_grain = alpha, from which the engine takes
+//     d): the parcel then falls at the real granule's terminal velocity with its response time
+//     rho_p d^2 / (18 mu) (the CFD-DEM parcel rule: Bierwisch et al. 2009, Radl et al. 2011 below).
+//     Buoyancy rho_f V_sim g is alpha^3 a real granule's by itself; the gas's properties are kept
 //   - granule counts: count / alpha^3 (rounded, at least 1), so that the mass is kept; a `mass_kg` is kept
 //   - a settle stage's ke_per_granule_J: x alpha^3 (a simulated granule is alpha^3 real ones; the same
 //     kinetic energy per unit mass, i.e. the same speed)

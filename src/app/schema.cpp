@@ -1,6 +1,7 @@
 #include "schema.h"
 
 #include "contact_params.h"
+#include "fluid.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -121,7 +122,7 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
 const std::vector<std::pair<std::string, std::string>>& unit_suffixes() {
   static const std::vector<std::pair<std::string, std::string>> table = [] {
     std::vector<std::pair<std::string, std::string>> t = {
-        {"_kg_m3", "kg/m^3"}, {"_kg_m2", "kg/m^2"}, {"_J_m3", "J/m^3"}, {"_Ns_m", "N s/m"}, {"_m_s2", "m/s^2"},
+        {"_Pa_s", "Pa s"}, {"_kg_m3", "kg/m^3"}, {"_kg_m2", "kg/m^2"}, {"_J_m3", "J/m^3"}, {"_Ns_m", "N s/m"}, {"_m_s2", "m/s^2"},
         {"_rad_s", "rad/s"},  {"_m_s", "m/s"},    {"_N_m", "N/m"},    {"_Nm", "N m"},
         {"_percent", "%"},    {"_Hz", "Hz"},      {"_Pa", "Pa"},      {"_deg", "degree"},
         {"_rad", "rad"},      {"_kg", "kg"},      {"_m2", "m^2"},     {"_m3", "m^3"},
@@ -794,9 +795,27 @@ SchemaNode build_case_schema() {
                "coarse_grain times larger with the contact parameters of the scale law (src/app/scale.h)",
       {number_key("coarse_grain", "alpha = simulated / real diameter: sizes x alpha, linear k_n x alpha, "
                                   "damping_Ns_m x alpha^2, surface_tension_N_m x alpha, liquid_volume_m3 x alpha^3, granule counts / alpha^3, "
-                                  "ke_per_granule_J x alpha^3; Young's modulus, cohesion energy density, friction and restitution unchanged")
+                                  "ke_per_granule_J x alpha^3, air drag on a granule x alpha^3 of a real granule's (at d / alpha); Young's modulus, cohesion energy density, friction, restitution and the gas unchanged")
            .def("1")
            .at_least(1)
+           .at_most(100)});
+  SchemaNode air = map_key(
+      "air", "the gas around the granules: drag and buoyancy on every granule, a body force applied with gravity "
+             "(one-way: the gas is at rest or moves uniformly; src/engine/fluid.h, docs/extending.md)",
+      {enum_key("drag", drag_law_names(),
+                "drag law: `none` (vacuum: no drag, no buoyancy), `stokes` F = 3 pi mu d (u - v) (Stokes 1851), "
+                "`schiller_naumann` the same x (1 + 0.15 Re^0.687), Re = rho_f |u - v| d / mu < 1000, Newton's "
+                "C_D = 0.44 above (Schiller & Naumann 1933); with either, buoyancy -rho_f V g. No voidage "
+                "correction (Di Felice 1994): drag in a dense stream is underestimated. Coarse-grained: the drag on a "
+                "simulated granule is coarse_grain^3 times that on a real granule at the same slip (`scale`)")
+           .def("none"),
+       number_key("viscosity_Pa_s", "dynamic viscosity mu of the gas (air at 20 C: 1.81e-5)").def("1.81e-5").above(0).at_most(10),
+       number_key("density_kg_m3", "density rho_f of the gas (air at 20 C: 1.20)").def("1.2").at_least(0).below(1e4),
+       vec3_key("velocity_m_s", "velocity u of the gas, uniform in space and time").def("[0, 0, 0]"),
+       number_key("drag_correction", "dimensionless factor C on the drag, for what the isolated-sphere law leaves "
+                                     "out (a non-spherical shape; the voidage of a dense stream); 1: a sphere alone")
+           .def("1")
+           .above(0)
            .at_most(100)});
   SchemaNode domain = map_key("domain", "granules leaving this box are removed",
                               {vec3_key("lo_m", "low corner").def("[-1, -1, -1]"),
@@ -805,7 +824,7 @@ SchemaNode build_case_schema() {
   return map_key("", "",
                  {string_key("description", "free text about the case (not used by the run)"), materials, contact,
                   pairs, sieve, scale, sources, walls, stages, output, observers, time_step, neighbour,
-                  vec3_key("gravity_m_s2", "gravitational acceleration").def("[0, 0, -9.81]"), domain,
+                  vec3_key("gravity_m_s2", "gravitational acceleration").def("[0, 0, -9.81]"), air, domain,
                   integer_key("seed", "random seed of the run").def("1").at_least(0)});
 }
 

@@ -28,8 +28,16 @@ double quat_angle(const Quat& q) {
 
 }  // namespace
 
-Engine::Engine(ContactModel model, const EngineSettings& s) : model_(std::move(model)), s_(s) {
+Engine::Engine(ContactModel model, const EngineSettings& s)
+    : model_(std::move(model)), s_(s), air_(s.air, s.gravity) {
   if (!(s_.skin > 0)) throw ConfigError("neighbour skin must be > 0 m");
+  const AirConfig& a = s_.air;
+  if (a.drag != DragLaw::none &&
+      !(a.viscosity_pa_s > 0 && std::isfinite(a.viscosity_pa_s) && a.density_kg_m3 >= 0 && std::isfinite(a.density_kg_m3) &&
+        a.drag_correction > 0 && std::isfinite(a.drag_correction) && a.coarse_grain >= 1 && std::isfinite(a.coarse_grain)))
+    throw ConfigError("air: viscosity must be > 0 Pa s, density >= 0 kg/m^3, drag_correction > 0 and coarse_grain >= 1 (got " +
+                      fmt("%g", a.viscosity_pa_s) + ", " + fmt("%g", a.density_kg_m3) + ", " + fmt("%g", a.drag_correction) +
+                      ", " + fmt("%g", a.coarse_grain) + ")");
 }
 
 int Engine::add_wall(std::unique_ptr<Wall> w) {
@@ -46,8 +54,11 @@ std::size_t Engine::add_granule(const Vec3& x, double r, int mat, int cls) {
   static_assert(sizeof(std::int64_t) == 8, "");
   std::int64_t tag = next_id_++;
   std::size_t i = p_.add(x, r, model_.density(mat), mat, cls, tag);
-  // Start with the gravity force so that the first half kick is right for a free granule
+  // Start with the gravity force (and the gas's on a granule at rest) so that the first half kick is
+  // right for a free granule; one inserted with a velocity gets the drag at that velocity from its
+  // first full step on (an error of dt / (2 tau_p) in that one half kick)
   p_.f[i] = s_.gravity * p_.mass(i);
+  if (air_.on()) p_.f[i] += air_(r, p_.v[i]);
   dirty_ = true;
   return i;
 }
@@ -119,17 +130,16 @@ void Engine::run(std::int64_t n) {
 void Engine::step() {
   if (!(s_.dt > 0)) throw ConfigError("no time step set");
   double t0 = omp_get_wtime();
-  double max_d2 = 0;
-  integrate_first(max_d2);
+  Displacements d;
+  integrate_first(d);
   time_ += s_.dt;
   ++steps_;
   for (auto& w : walls_) w->set_time(time_);
   double t1 = omp_get_wtime();
   timers_.integrate += t1 - t0;
-  // Rebuild on the displacement criterion: granule pairs need 2 d_max < skin, granule-wall pairs
-  // d_max + d_wall < skin. NaN positions fail the comparison and trigger the blow-up check.
-  double d = std::sqrt(max_d2);
-  if (dirty_ || !(d <= 0.5 * s_.skin) || !(d + wall_displacement() <= s_.skin)) rebuild();
+  // Rebuild when a pair or a granule-wall contact the lists do not hold could have formed since the
+  // build (NaN positions fail the comparisons and trigger the blow-up check). See rebuild_needed().
+  if (dirty_ || rebuild_needed(d)) rebuild();
   double t2 = omp_get_wtime();
   timers_.neighbour += t2 - t1;
   pair_forces();
@@ -139,11 +149,105 @@ void Engine::step() {
   timers_.wall += omp_get_wtime() - t3;
 }
 
-void Engine::integrate_first(double& max_d2) {
+// The lists hold every granule pair whose gap was at most skin + range at the build, and every
+// granule-wall pair whose gap was at most skin + range. Gaps are 1-Lipschitz in the positions, so:
+//
+// Pairs. A pair not listed touches now only if |u_i - u_j| > skin, u the displacements since the
+// build. Both u_i and u_j lie in the bounding box of all displacements, so |u_i - u_j| <= its
+// diagonal; and |u_i - u_j| <= |u_i| + |u_j| <= 2 d_max. The lists stay while min(2 d_max, diagonal)
+// <= skin. The diagonal makes a rigid translation of the whole bed free (a feed shoe carrying its
+// charge), and halves the bound where a stream falls onto a bed at rest (displacements from 0 to
+// the stream's); 2 d_max is the smaller when displacements point every way (sqrt(3) at most).
+//
+// The domain. A granule outside it forces a rebuild, which removes it (a rigid fall out of the
+// domain moves no pair, so the pair bound alone would never rebuild): integrate_first reports
+// d_max and the box's upper corner infinite then.
+//
+// Walls. Wall w moved rigidly since the build: x -> R (x - p_b) + p, p - p_b = a_w, rotation angle
+// theta_w. Its gap at a granule now equals its build-time gap at the granule's position mapped back,
+// T^-1(x_b + u) = x_b + (R^T - I)(x_b - p_b) + R^T (u - a_w), at most theta_w |x_b - p_b| + |u - a_w|
+// from x_b. |u - a_w| <= min(d_max + |a_w|, the bounding box's farthest corner from a_w) (0 for a
+// charge that travels with its wall), and |x_b - p_b| <= the farthest corner of the bounding box of
+// the build positions from p_b (the lever: the granules', not the domain's). The lists stay while
+// that sum is at most skin for every wall. A mesh wall's gap (the trilinear sample of exact voxel
+// distances) is 1-Lipschitz per body-frame axis, not in the Euclidean norm: inside a concave corner
+// the cell with voxel values min(i, j, k) h samples h x y z, slope sqrt(3) along the diagonal. For it
+// the bound is on |the body-frame move|_1 (wall_motion_bound).
+//
+// The bounds are tried first with the cube [-d_max, d_max]^3 for the box (it holds every u; the pair
+// bound is then 2 d_max), and only if that fails with the measured box (a second pass over the
+// granules, made on the few steps that need it).
+bool Engine::rebuild_needed(const Displacements& d) const {
+  if (d.outside || !(d.max2 <= 1e300)) return true;
+  const double dmax = std::sqrt(d.max2);
+  if (!bounds_exceed_skin(dmax, Vec3{-dmax, -dmax, -dmax}, Vec3{dmax, dmax, dmax})) return false;
+  if (x_build_.size() != p_.size() || p_.size() == 0) return true;
+  Vec3 lo, hi;
+  displacement_box(lo, hi);
+  return bounds_exceed_skin(dmax, lo, hi);
+}
+
+void Engine::displacement_box(Vec3& lo, Vec3& hi) const {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  const std::int64_t n = (std::int64_t)p_.size();
+  const Vec3* x = p_.x.data();
+  const F3* xb = x_build_.data();
+  double lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
+#pragma omp parallel for schedule(static) reduction(max : hx, hy, hz) reduction(min : lx, ly, lz) if (p_.size() >= kParallelMin)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const double dx = x[i].x - xb[i].x, dy = x[i].y - xb[i].y, dz = x[i].z - xb[i].z;
+    lx = std::min(lx, dx), ly = std::min(ly, dy), lz = std::min(lz, dz);
+    hx = std::max(hx, dx), hy = std::max(hy, dy), hz = std::max(hz, dz);
+  }
+  lo = {lx, ly, lz}, hi = {hx, hy, hz};
+}
+
+bool Engine::bounds_exceed_skin(double dmax, const Vec3& lo, const Vec3& hi) const {
+  const double skin = s_.skin;
+  const double diag = norm(hi - lo);
+  if (!(std::min(2 * dmax, diag) <= skin)) return true;
+  for (std::size_t k = 0; k < walls_.size() && k < wall_build_.size(); ++k) {
+    const RigidState& now = walls_[k]->state();
+    const RigidState& b = wall_build_[k];
+    const Vec3 a = now.position - b.position;
+    const double theta = quat_angle(now.orientation * b.orientation.conjugate());
+    double lever = 0;
+    if (theta > 0) {
+      Vec3 far;
+      for (int c = 0; c < 3; ++c)
+        far[c] = std::max(std::fabs(xb_lo_[c] - b.position[c]), std::fabs(xb_hi_[c] - b.position[c]));
+      lever = norm(far);
+    }
+    const bool aligned = theta == 0 && b.orientation.w == 1 && b.orientation.x == 0 && b.orientation.y == 0 &&
+                         b.orientation.z == 0;
+    if (!(wall_motion_bound(dmax, lo, hi, a, theta, lever, aligned, walls_[k]->gap_lipschitz_per_axis()) <= skin))
+      return true;
+  }
+  return false;
+}
+
+double wall_motion_bound(double dmax, const Vec3& lo, const Vec3& hi, const Vec3& a, double theta, double lever,
+                         bool axis_aligned, bool per_axis) {
+  Vec3 corner;
+  for (int c = 0; c < 3; ++c) corner[c] = std::max(std::fabs(lo[c] - a[c]), std::fabs(hi[c] - a[c]));
+  if (per_axis && axis_aligned) {
+    // The body frame's axes are the world's: the body-frame move is u - a, |u - a|_1 <= |u|_1 + |a|_1
+    // <= sqrt(3) d_max + |a|_1, and <= the L1 norm of the farthest corner
+    const double l1a = std::fabs(a.x) + std::fabs(a.y) + std::fabs(a.z);
+    return std::min(std::sqrt(3.0) * dmax + l1a, corner.x + corner.y + corner.z);
+  }
+  const double euclid = std::min(dmax + norm(a), norm(corner)) + theta * lever;
+  return per_axis ? std::sqrt(3.0) * euclid : euclid;  // |v|_1 <= sqrt(3) |v|_2
+}
+
+void Engine::integrate_first(Displacements& out) {
   const std::int64_t n = (std::int64_t)p_.size();
   const double dt = s_.dt, hdt = 0.5 * s_.dt;
   const Vec3 g = s_.gravity;
   const double gamma = s_.background_damping;
+  const AirForce air = air_;
+  const bool air_on = air.on();
+  const double* rad = p_.radius.data();
   Vec3* x = p_.x.data(); Vec3* v = p_.v.data(); Vec3* w = p_.w.data();
   Vec3* f = p_.f.data(); Vec3* t = p_.t.data();
   const double* im = p_.inv_mass.data(); const double* ii = p_.inv_inertia.data();
@@ -151,6 +255,10 @@ void Engine::integrate_first(double& max_d2) {
   std::int32_t* zw = p_.wall_contacts.data();
   const F3* xb = x_build_.data();
   const bool have_build = x_build_.size() == p_.size();
+  // max |u|^2 of the displacements u since the build: a max reduction, exact and so independent of
+  // the number of threads. Their per-component box is measured only where the bound needs it
+  // (rebuild_needed): six more reductions here cost 5 % of the pour benchmark's step.
+  constexpr double inf = std::numeric_limits<double>::infinity();
   double m2 = 0;
 #pragma omp parallel for schedule(static) reduction(max : m2) if (p_.size() >= kParallelMin)
   for (std::int64_t i = 0; i < n; ++i) {
@@ -158,31 +266,37 @@ void Engine::integrate_first(double& max_d2) {
     v[i] += (hdt * im[i]) * f[i];
     w[i] += (hdt * ii[i]) * t[i];
     x[i] += dt * v[i];
-    // Reset forces to gravity (and the optional background drag) for the coming force pass
+    // Reset forces to gravity (and the optional background drag) for the coming force pass, and add
+    // the gas's drag and buoyancy (fluid.h), all at the half-step velocity v(n+1/2)
     f[i] = im[i] > 0 ? (g - gamma * v[i]) / im[i] : Vec3{};
+    if (air_on && im[i] > 0) f[i] += air(rad[i], v[i]);
     t[i] = Vec3{};
     z[i] = 0;
     zw[i] = 0;
     if (have_build) {
       double dx = x[i].x - xb[i].x, dy = x[i].y - xb[i].y, dz = x[i].z - xb[i].z;
       double d2 = dx * dx + dy * dy + dz * dz;
-      if (!(d2 <= 1e300)) d2 = std::numeric_limits<double>::infinity();
+      if (!(d2 <= 1e300)) d2 = inf;  // NaN: fails every bound
       m2 = std::max(m2, d2);
     }
   }
-  max_d2 = m2;
-}
-
-double Engine::wall_displacement() const {
-  double lever = norm(s_.domain_hi - s_.domain_lo);
-  double d = 0;
-  for (std::size_t k = 0; k < walls_.size() && k < wall_build_.size(); ++k) {
-    const RigidState& a = walls_[k]->state();
-    const RigidState& b = wall_build_[k];
-    double dw = norm(a.position - b.position) + quat_angle(a.orientation * b.orientation.conjugate()) * lever;
-    d = std::max(d, dw);
+  out.max2 = m2;
+  out.outside = false;
+  // Whether a granule is outside the domain (rebuild() removes it: lost granules are found at the
+  // rebuild, as LAMMPS finds lost atoms at reneighbouring, so one outside forces a rebuild). Every
+  // build position lies at least domain_margin_ inside the domain, so none can have left while
+  // d_max <= domain_margin_: the scan runs only past that (a test inside the loop above cost 7 % of
+  // the pour benchmark's step)
+  if (!have_build || !(std::sqrt(m2) <= domain_margin_)) {
+    const Vec3 dlo = s_.domain_lo, dhi = s_.domain_hi;
+    int outside = 0;
+#pragma omp parallel for schedule(static) reduction(max : outside) if (p_.size() >= kParallelMin)
+    for (std::int64_t i = 0; i < n; ++i) {
+      const Vec3& q = x[i];
+      if (!(q.x >= dlo.x && q.x <= dhi.x && q.y >= dlo.y && q.y <= dhi.y && q.z >= dlo.z && q.z <= dhi.z)) outside = 1;
+    }
+    out.outside = outside != 0;
   }
-  return d;
 }
 
 void Engine::check_blowup() {
@@ -230,6 +344,7 @@ void Engine::rebuild() {
   remap_wall_contacts(old_to_new);
   x_build_.resize(p_.size());
   for (std::size_t i = 0; i < p_.size(); ++i) x_build_[i] = {(float)p_.x[i].x, (float)p_.x[i].y, (float)p_.x[i].z};
+  update_build_box();
   wall_build_.clear();
   for (auto& w : walls_) wall_build_.push_back(w->state());
   update_wall_candidates();
@@ -237,6 +352,23 @@ void Engine::rebuild() {
   for (std::int32_t m : p_.material)
     if (m != single_granule_material_) { single_granule_material_ = -1; break; }
   dirty_ = false;
+}
+
+void Engine::update_build_box() {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  xb_lo_ = {inf, inf, inf}, xb_hi_ = {-inf, -inf, -inf};
+  for (const F3& q : x_build_) {
+    xb_lo_ = {std::min(xb_lo_.x, (double)q.x), std::min(xb_lo_.y, (double)q.y), std::min(xb_lo_.z, (double)q.z)};
+    xb_hi_ = {std::max(xb_hi_.x, (double)q.x), std::max(xb_hi_.y, (double)q.y), std::max(xb_hi_.z, (double)q.z)};
+  }
+  if (x_build_.empty()) xb_lo_ = xb_hi_ = Vec3{};
+  // The smallest distance of a build position to a face of the domain (the box of the build
+  // positions against the domain's faces); negative if rounding to float put one outside, so that
+  // the scan in integrate_first always runs then
+  const Vec3 lo = s_.domain_lo, hi = s_.domain_hi;
+  domain_margin_ = x_build_.empty() ? inf
+                                    : std::min({xb_lo_.x - lo.x, xb_lo_.y - lo.y, xb_lo_.z - lo.z, hi.x - xb_hi_.x,
+                                                hi.y - xb_hi_.y, hi.z - xb_hi_.z});
 }
 
 std::size_t Engine::remove_granules(const std::vector<char>& flag) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "contact_model.h"
+#include "fluid.h"
 #include "neighbor.h"
 #include "particles.h"
 #include "wall.h"
@@ -29,6 +30,9 @@ struct EngineSettings {
   Vec3 gravity{0, 0, -9.81};             // m/s^2
   double background_damping = 0;         // viscous drag F = -m gamma v on every granule, gamma in 1/s
                                          // (settling only; 0 for physics)
+  // Drag and buoyancy of the interstitial gas on every granule (fluid.h; drag none: none of either),
+  // evaluated with gravity at the half-step velocity
+  AirConfig air;
   Vec3 domain_lo{-1, -1, -1};            // granules outside [domain_lo, domain_hi] are removed, m
   Vec3 domain_hi{1, 1, 1};
   // Let walls skip the sample of a wall candidate that provably cannot touch (Wall::query_memo; mesh
@@ -81,7 +85,7 @@ class Engine {
   // Change pair coefficients during a run (protocol sweeps, soft settling). Call set_time_step
   // afterwards: the stability limit depends on them.
   void set_pair_coeffs(int mat_a, int mat_b, const PairCoeffs& c) { model_.set_pair(mat_a, mat_b, c); }
-  void set_gravity(const Vec3& g) { s_.gravity = g; }
+  void set_gravity(const Vec3& g) { s_.gravity = g; air_ = AirForce(s_.air, g); }
   void set_background_damping(double gamma_per_s) { s_.background_damping = gamma_per_s; }
   // Add a wall; returns its index. Walls are queried with the granule-wall pair of materials.
   int add_wall(std::unique_ptr<Wall> w);
@@ -150,7 +154,16 @@ class Engine {
 
  private:
   void rebuild();
-  void integrate_first(double& max_disp2);
+  // What integrate_first measures of the displacements u since the last list build, m.
+  struct Displacements {
+    double max2 = 0;       // max |u|^2, m^2
+    bool outside = false;  // a granule is outside the domain
+  };
+  void integrate_first(Displacements& out);
+  bool rebuild_needed(const Displacements& d) const;
+  bool bounds_exceed_skin(double dmax, const Vec3& lo, const Vec3& hi) const;
+  void displacement_box(Vec3& lo, Vec3& hi) const;
+  void update_build_box();
   void pair_forces();
   void wall_forces_and_kick();
   template <class K> void pair_forces_t();
@@ -158,10 +171,10 @@ class Engine {
   void final_kick();
   void update_wall_candidates();
   void check_blowup();
-  double wall_displacement() const;
 
   ContactModel model_;
   EngineSettings s_;
+  AirForce air_;  // the gas's force, from s_.air and s_.gravity
   Particles p_;
   std::vector<std::unique_ptr<Wall>> walls_;
   NeighbourList nl_;
@@ -175,6 +188,8 @@ class Engine {
   std::vector<SlabBuffers> slab_bufs_;
   std::vector<F3> x_build_;                     // positions at the last list build
   std::vector<RigidState> wall_build_;          // wall poses at the last list build
+  Vec3 xb_lo_, xb_hi_;                          // bounding box of x_build_, m
+  double domain_margin_ = 0;                    // least distance of x_build_ to the domain's faces, m
   std::vector<std::int32_t> wall_row_, wall_cand_;  // CSR: candidate walls of each granule
   std::vector<WallMemo> wall_memo_;             // per candidate: what its last query left (query_memo)
   bool wall_memo_stale_ = true;                 // the candidates changed: start the memos afresh
@@ -207,5 +222,16 @@ class Engine {
   int single_granule_material_ = -1;  // the material of every granule, or -1 (set at list builds)
   EngineTimers timers_;
 };
+
+// A bound (m) on how far a granule moved in a wall's body frame since the neighbour-list build, in
+// the norm the wall's gap is 1-Lipschitz in (Engine::rebuild_needed): the granules' displacements u
+// have |u| <= dmax (m) and lie in the box [lo, hi] (m); the wall translated by a (m) and turned by
+// theta (rad) since the build; lever (m): the farthest build position from the wall's build pivot.
+// per_axis: the L1 norm (a mesh wall, Wall::gap_lipschitz_per_axis), exact when axis_aligned (the
+// body frame's axes are the world's: theta 0, build orientation the identity), else sqrt(3) times the
+// Euclidean bound; otherwise the Euclidean norm: min(dmax + |a|, the box's farthest corner from a)
+// + theta lever.
+double wall_motion_bound(double dmax, const Vec3& lo, const Vec3& hi, const Vec3& a, double theta, double lever,
+                         bool axis_aligned, bool per_axis);
 
 }  // namespace tiledem

@@ -88,6 +88,7 @@ void Engine::load(std::istream& i) {
   get_vec(i, nl_.row); get_vec(i, nl_.nbr); get_vec(i, nl_.hist); get_vec(i, nl_.slab);
   get(i, nl_.hist_size); get(i, nl_.builds); get(i, nl_.cell_edge);
   get_vec(i, x_build_); get_vec(i, wall_build_); get_vec(i, wall_row_); get_vec(i, wall_cand_);
+  update_build_box();
   wall_memo_stale_ = true;  // the memos are not saved: the first step samples every candidate
   std::uint64_t nc;
   get(i, nc);

@@ -42,6 +42,8 @@ class MeshWall : public Wall {
   // off the surface: not Lipschitz) never skips. Bit-identical to query(): a skipped candidate gives
   // no contact either way. A sample it does make reads its cell's 8 values from memo.cell while the
   // centre stays in that cell (DistanceField::sample with a cell: the same values, the same result).
+  // The trilinear sample is 1-Lipschitz per axis only (Wall::gap_lipschitz_per_axis).
+  bool gap_lipschitz_per_axis() const override { return true; }
   bool query_memo(const Vec3& c, double r, double range, SurfacePoint& out, WallMemo& memo,
                   bool& skipped) const override;
 

@@ -255,10 +255,9 @@ void NeighbourList::build(Particles& p, double extra, int hsize, std::vector<std
   hist.assign(nbr.size() * (std::size_t)H, 0.0);
   ++builds;
   if (carry) carry_history(inv, H);
-  // The old list is not needed between builds: give its memory back
-  std::vector<std::int32_t>().swap(old_row_);
-  std::vector<std::int32_t>().swap(old_nbr_);
-  std::vector<double>().swap(old_hist_);
+  // The old list's buffers are kept for the next build to fill (swapped in above): a build into
+  // fresh memory paid a page fault per 4 KiB of list and history. The memory counts the list twice
+  // anyway (estimate_engine_memory_bytes: the peak, during a build, holds both).
 }
 
 void NeighbourList::carry_history(const std::vector<std::int32_t>& inv, int H) {
@@ -266,7 +265,9 @@ void NeighbourList::carry_history(const std::vector<std::int32_t>& inv, int H) {
 
   // Active old contacts in new indices, oriented a < b (history negated when the pair flips)
   struct Rec { std::int32_t a, b; std::size_t k; bool flip; };
-  std::vector<Rec> recs;
+  // Ordered by (a, b): a counting sort on a (the new rows), then each row's few records by b
+  std::vector<Rec> found;
+  std::vector<std::int32_t> start(row.size(), 0);
   for (std::size_t i = 0; i < n; ++i)
     for (std::int32_t k = old_row_[i]; k < old_row_[i + 1]; ++k) {
       const double* h = &old_hist_[(std::size_t)k * H];
@@ -274,9 +275,17 @@ void NeighbourList::carry_history(const std::vector<std::int32_t>& inv, int H) {
       for (int q = 0; q < H; ++q) active |= h[q] != 0.0;
       if (!active) continue;
       std::int32_t a = inv[i], b = inv[old_nbr_[k]];
-      recs.push_back(a < b ? Rec{a, b, (std::size_t)k, false} : Rec{b, a, (std::size_t)k, true});
+      found.push_back(a < b ? Rec{a, b, (std::size_t)k, false} : Rec{b, a, (std::size_t)k, true});
+      ++start[found.back().a + 1];
     }
-  std::sort(recs.begin(), recs.end(), [](const Rec& u, const Rec& v) { return u.a != v.a ? u.a < v.a : u.b < v.b; });
+  for (std::size_t a = 1; a < start.size(); ++a) start[a] += start[a - 1];
+  std::vector<Rec> recs(found.size());
+  {
+    std::vector<std::int32_t> pos(start.begin(), start.end() - 1);
+    for (const Rec& r : found) recs[pos[r.a]++] = r;
+  }
+  for (std::size_t a = 0; a + 1 < start.size(); ++a)
+    std::sort(recs.begin() + start[a], recs.begin() + start[a + 1], [](const Rec& u, const Rec& v) { return u.b < v.b; });
   // Merge with the new rows (both sorted by b)
   std::size_t r = 0;
   while (r < recs.size()) {

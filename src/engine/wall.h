@@ -116,6 +116,11 @@ class Wall {
     return query(c, r, range, out);
   }
 
+  // True when the gap is 1-Lipschitz per body-frame axis (|change| <= the L1 norm of the body-frame
+  // move) rather than in the Euclidean norm: the trilinear sample of a voxel distance field. The
+  // neighbour-list rebuild bounds a wall's move in that norm (wall_motion_bound, engine.h).
+  virtual bool gap_lipschitz_per_axis() const { return false; }
+
   // ---- Identity ----
   const std::string& name() const { return name_; }
   void set_name(std::string name) { name_ = std::move(name); }

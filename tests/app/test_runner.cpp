@@ -214,8 +214,13 @@ TEST_CASE("a tiny case runs to the end and writes every output, readable by VTK"
 
 TEST_CASE("a run stopped at a checkpoint and restarted is bit-identical to an uninterrupted one", "[runner][restart]") {
   OneThread one_thread;
-  const CaseConfig cfg = load(tiny_case());
-  const fs::path a = scratch("runner/uninterrupted");
+  // In vacuum, and in air moving across the box (drag and buoyancy, src/engine/fluid.h)
+  Tiny t;
+  const std::string variant = GENERATE(as<std::string>{}, "vacuum", "air");
+  if (variant == "air") t.extra = "air: {drag: schiller_naumann, velocity_m_s: [0.05, 0, 0.02]}\n";
+  INFO(variant);
+  const CaseConfig cfg = load(tiny_case(t));
+  const fs::path a = scratch("runner/uninterrupted_" + variant);
   std::ostringstream log;
   Runner ra(cfg, quiet(a, log));
   REQUIRE(ra.run().status == RunStatus::completed);
@@ -225,7 +230,7 @@ TEST_CASE("a run stopped at a checkpoint and restarted is bit-identical to an un
   // (t = 0.05 s, the servo moving), as a kill right after a checkpoint would
   for (int stop_after : {1, 5}) {
     INFO("stopped after checkpoint " << stop_after);
-    const fs::path b = scratch("runner/restarted_" + std::to_string(stop_after));
+    const fs::path b = scratch("runner/restarted_" + variant + "_" + std::to_string(stop_after));
     {
       RunOptions o = quiet(b, log);
       o.stop_after_checkpoints = stop_after;

@@ -173,10 +173,14 @@ TEST_CASE("bench --pour: a tiny pour lands, the same at 1 and 2 threads, and rea
   // more. So the energy ends well below half the start and above nothing.
   CHECK(r.kinetic_energy_end < 0.5 * r.kinetic_energy_start);
   CHECK(r.kinetic_energy_end > 0.01 * r.kinetic_energy_start);
-  // The list is rebuilt when a granule moved half the skin (0.05 mm): every 50 steps at 1 m/s
+  // The list is rebuilt when a granule may have moved one skin (0.1 mm) relative to the floor or to
+  // another granule (Engine::rebuild_needed): the falling column moves together, so the floor sets
+  // the pace, a build every 100 steps at 1 m/s at most (10 in the run, with the first); the impacts
+  // slow the column, and the relative displacements of the landed granules then set it (measured: 5).
+  // The displacement-only criterion (2 |u| <= skin) rebuilt every 50 steps at 1 m/s.
   REQUIRE(r.results.size() == 2);
-  CHECK(r.results[0].builds_per_1000_steps >= 10);
-  CHECK(r.results[0].builds_per_1000_steps <= 30);
+  CHECK(r.results[0].builds_per_1000_steps >= 3);
+  CHECK(r.results[0].builds_per_1000_steps <= 11);
   CHECK(r.results[0].neighbour_share > 0);
   CHECK(r.results[0].neighbour_share < 1);
   CHECK(r.results[0].particle_steps_per_s > 0);

@@ -26,3 +26,19 @@ candidates:
     set: ['contact.normal=hysteretic']
     nominal: ['pairs.*.k2_over_k1=3']
     params: ['pairs.*.k2_over_k1=[1.05,6]']
+  # Drag and buoyancy of the interstitial air (src/engine/fluid.h): Schiller-Naumann drag on each
+  # granule, F = C 3 pi mu d (u - v) (1 + 0.15 Re^0.687), and buoyancy; air at 20 C (1.81e-5 Pa s,
+  # 1.20 kg/m^3, at rest). Nominal C = 1: an isolated sphere. A 2 mm granule (1650 kg/m^3) falls at
+  # 9.0 m/s terminal; at the pour's ~0.8 m/s impact the drag is 1.9 % of its weight, so on this heap the
+  # signature is small (the effect is for fine granules: a 0.1 mm one's terminal velocity is 0.39 m/s,
+  # and at 0.5 m/s the drag is 1.35 times its weight).
+  # Calibrated: C over log[0.5, 8], the factor on the isolated-sphere drag for what the law leaves out:
+  # the shape (spray-dried granules are near spheres: of the order of 1.1-1.5, Haider & Levenspiel 1989, Powder Technol.
+  # 58, 63, at sphericity 0.9 and Re 1-100) times the voidage of the stream (Di Felice 1994, Int. J.
+  # Multiphase Flow 20, 153: eps^-3.7 at low Re, 1.5 at eps = 0.9, 6.6 at 0.6: not computed by the
+  # engine); below 1, air entrained by the stream, moving with it, halves the slip at C = 0.5.
+  - name: air_drag
+    source: "Schiller & Naumann 1933, Z. Ver. Dtsch. Ing. 77:318 (drag); Di Felice 1994, Int. J. Multiphase Flow 20:153 (the voidage the factor stands for)"
+    set: ['air.drag=schiller_naumann', 'air.viscosity_Pa_s=1.81e-5', 'air.density_kg_m3=1.2']
+    nominal: ['air.drag_correction=1']
+    params: ['air.drag_correction=log[0.5,8]']
