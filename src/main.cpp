@@ -300,7 +300,7 @@ out of the fit. Outputs: DIR/calibration.json, DIR/report.md, DIR/runs.csv, PNGs
       ->required()
       ->allow_extra_args(false);
   loop_cmd->add_option("--candidates", lp.candidates, "the candidate effects, a YAML file (docs/loop.md)")->required();
-  loop_cmd->add_option("--out", lp.out_dir, "the loop's folder: before/, trace/, after/ (after-NAME/), loop.json, report.md")->required();
+  loop_cmd->add_option("--out", lp.out_dir, "the loop's folder: before/, trace/, after/ (after-NAME/; pass k: after<k>-NAME/), loop.json, report.md")->required();
   loop_cmd->add_option("--budget", lp.budget, "design points of the first calibration (default 10 per parameter)")
       ->check(positive_number());
   loop_cmd->add_option("--budget-after", lp.budget_after, "design points of the calibration with the added effect")
@@ -308,6 +308,10 @@ out of the fit. Outputs: DIR/calibration.json, DIR/report.md, DIR/runs.csv, PNGs
   loop_cmd->add_option("--try", lp.try_count,
                        "recalibrate up to this many of the best-ranked candidates that match (cosine >= 0.5) and "
                        "keep the one with the lowest BIC (default 2; after/, after-NAME/)")
+      ->check(positive_number());
+  loop_cmd->add_option("--max-effects", lp.max_effects,
+                       "add at most this many effects, one per pass (default: no limit; the loop stops when the residual "
+                       "is random, nothing matches, nothing pays or no compatible candidate is left)")
       ->check(positive_number());
   loop_cmd->add_option("--seeds", lp.seeds,
                        "case `seed` values: every run of the loop at each, averaged (replicate specimens; default: the case's)")

@@ -170,6 +170,52 @@ SignatureMatch match_signature(const std::vector<std::vector<double>>& sensitivi
   return m;
 }
 
+std::string incompatible_with_kept(const std::vector<std::string>& set,
+                                   const std::vector<std::pair<std::string, std::vector<std::string>>>& kept) {
+  auto key_of = [](const std::string& s) { return s.substr(0, s.find('=')); };
+  for (const std::string& a : set) {
+    if (a.empty() || a[0] == '~' || a.find('=') == std::string::npos) continue;
+    for (const auto& [name, ks] : kept)
+      for (const std::string& b : ks)
+        if (!b.empty() && b[0] != '~' && b.find('=') != std::string::npos && key_of(b) == key_of(a))
+          return "sets `" + key_of(a) + "`, which the kept `" + name + "` holds (`" + b + "`): it would replace it, not add to it";
+  }
+  return "";
+}
+
+PassChoice choose_effect(const std::vector<TriedFit>& tried, double bic_now, double held_out_now, bool have_held_out) {
+  PassChoice c;
+  for (std::size_t k = 0; k < tried.size(); ++k)
+    if (std::isfinite(tried[k].bic) && (c.chosen < 0 || tried[k].bic < tried[c.chosen].bic)) c.chosen = static_cast<int>(k);
+  if (c.chosen < 0) {
+    c.why = tried.empty() ? "nothing recalibrated" : "no recalibrated candidate gave every channel at its fit";
+    return c;
+  }
+  const TriedFit& t = tried[c.chosen];
+  if (!(t.bic < bic_now)) c.why = fmtv("it does not pay for its parameters (BIC %.4g, not below %.4g)", t.bic, bic_now);
+  else if (have_held_out && !(t.held_out_chi2 < held_out_now))
+    c.why = fmtv("the held-out datasets do not improve (chi^2 %.4g, not below %.4g)", t.held_out_chi2, held_out_now);
+  else {
+    c.kept = true;
+    c.why = fmtv("BIC %.4g -> %.4g", bic_now, t.bic) +
+            (have_held_out ? fmtv(", held-out chi^2 %.4g -> %.4g", held_out_now, t.held_out_chi2) : std::string());
+  }
+  return c;
+}
+
+NextPass next_pass(PassEnd end, int effects_kept, int max_effects, int candidates_left) {
+  switch (end) {
+    case PassEnd::random: return {false, "the residual is random within the uncertainty: nothing is missing"};
+    case PassEnd::no_match: return {false, "the residual is structured, but no candidate matches it (best cosine below 0.5)"};
+    case PassEnd::not_kept: return {false, "the candidates tried do not pay (BIC) or do not improve the held-out data"};
+    case PassEnd::kept: break;
+  }
+  if (max_effects > 0 && effects_kept >= max_effects)
+    return {false, fmtv("the limit of %d effect%s is reached (--max-effects)", max_effects, max_effects == 1 ? "" : "s")};
+  if (candidates_left <= 0) return {false, "no candidate is left that could join the kept effects"};
+  return {true, ""};
+}
+
 namespace {
 
 // ---- Candidates ---------------------------------------------------------------------------------------
@@ -609,175 +655,312 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     log << "residual: " << (structured ? "structured: " + st0[0].second.reasons : "random within the uncertainty: nothing missing")
         << fmtv(" (chi^2 %.3g for %d dof)\n", st0[0].second.chi2, st0[0].second.dof);
 
-    // 3. The trace
+    // 3-4. Passes: trace, add the best, and, while an effect was kept and the residual at the new fit is
+    // still structured, again with the kept effects part of the model (docs/loop.md, "Passes")
     struct Ranked {
       std::size_t cand;
       SignatureMatch m;
       std::vector<double> sig;
       std::string status;
     };
-    std::vector<Ranked> ranking;
-    const auto S = sensitivities(before_runs, before, fitted, std::vector<Channel>(ch.begin(), ch.begin() + nfit_ch), s);
-    if (structured) {
-      log << "== loop 3/4: the trace (" << cands.size() << " candidate" << (cands.size() == 1 ? "" : "s") << ", a run each per fitted dataset)\n";
-      std::vector<DatasetRun> cr;
-      for (std::size_t k = 0; k < cands.size(); ++k) {
-        std::vector<std::string> set = fitted_settings(before);
-        set.insert(set.end(), cands[k].set.begin(), cands[k].set.end());
-        set.insert(set.end(), cands[k].nominal.begin(), cands[k].nominal.end());
-        add_runs(cr, cands[k].name, set, nfit);
-      }
-      rc = run_dataset_jobs(opt, tdir, ds, cr, log);
-      sims += static_cast<int>(cr.size());
-      if (rc == 130) return 130;
-      for (std::size_t k = 0; k < cands.size(); ++k) {
-        Ranked rk{k, {}, {}, "completed"};
-        std::vector<double> y(ch.size(), kNaN);
-        const std::string failed = mean_of(cr, k * nfit * nseeds, nfit, y);
-        if (!failed.empty()) rk.status = failed;
-        for (std::size_t q = 0; q < nfit_ch; ++q) {
-          rk.sig.push_back((y[q] - y0[q]) / s[q]);
-          if (!std::isfinite(rk.sig.back()) && rk.status == "completed") rk.status = "its run does not give every channel";
-        }
-        if (rk.status == "completed") rk.m = match_signature(S, rk.sig, r0);
-        ranking.push_back(rk);
-      }
-      std::stable_sort(ranking.begin(), ranking.end(), [](const Ranked& a, const Ranked& b) {
-        const bool ao = a.status == "completed", bo = b.status == "completed";
-        if (ao != bo) return ao;
-        return a.m.cosine > b.m.cosine;
-      });
-      for (const Ranked& rk : ranking)
-        log << fmtv("  %-16s cosine %+.3f strength %.3g explains %.0f %%", cands[rk.cand].name.c_str(), rk.m.cosine,
-                    rk.m.strength, 100 * rk.m.explained)
-            << (rk.status == "completed" ? "" : " (" + rk.status + ")") << "\n";
-    } else {
-      log << "== loop 3/4: no trace: the residual is random within the uncertainty, nothing is missing\n";
-    }
-
-    // 4. Add the best: recalibrate the best-ranked candidates that match (up to --try of them, cosine >= 0.5)
-    // and take the one with the lowest BIC (the trace's linear match ranks; the second fit decides)
     struct Tried {
       std::size_t cand = 0;
       CalResult after;
+      std::vector<std::string> param_args, set;  // the model with it: parameters (--params), settings
       std::vector<double> y1, r1;
       double chi2 = kNaN, ho = kNaN;
       int p = 0;
       std::vector<std::pair<std::string, ResidualStructure>> st;
       std::string dir;
     };
-    std::vector<Tried> tried;
-    double chi2_0 = 0, ho0 = 0;
-    for (std::size_t c = 0; c < nfit_ch; ++c) chi2_0 += r0[c] * r0[c];
-    const std::vector<double> h0 = residual(y0, nfit_ch, ch.size());
-    for (double v : h0) ho0 += v * v;
+    // The model a pass starts from: the declared one, then with each kept effect
+    struct Model {
+      std::vector<std::string> param_args, set;  // calibrated parameters, the kept effects' settings
+      CalResult cal;
+      std::string cal_dir;
+      std::vector<double> y, r;                  // at its fit: every channel; the fitted residual
+      std::vector<std::pair<std::string, ResidualStructure>> st;
+      double chi2 = 0, ho = 0;
+      int p = 0;
+      std::string name;                          // "declared", "+ hysteretic", ...
+    };
+    struct Pass {
+      int k = 1;
+      Model from;
+      bool structured = false;
+      std::vector<Ranked> ranking;               // traced (sorted), then the skipped ones
+      std::vector<Tried> tried;
+      PassChoice choice;
+      std::string conclusion;
+      int sims = 0;
+    };
     const int n = static_cast<int>(nfit_ch);
-    const int ntry = std::max(1, opt.try_count);
-    for (std::size_t q = 0; structured && q < ranking.size() && static_cast<int>(tried.size()) < ntry; ++q) {
-      if (ranking[q].status != "completed" || !(ranking[q].m.cosine >= 0.5)) break;  // sorted: the rest match less
-      const Candidate& best = cands[ranking[q].cand];
-      Tried t;
-      t.cand = ranking[q].cand;
-      t.dir = q == 0 ? "after" : "after-" + safe_name(best.name);
-      log << "== loop 4/4: add `" << best.name << "` and calibrate again (" << (out / t.dir).string() << ")\n";
-      CalibrateOptions c1 = c0;
-      // A candidate that replaces declared parameters (Hertz's modulus for the linear k_n): they leave the model
-      c1.params.clear();
-      for (std::size_t k = 0; k < params.size(); ++k)
-        if (std::find(best.replaces.begin(), best.replaces.end(), params[k].key) == best.replaces.end())
-          c1.params.push_back(opt.params[k]);
-        else
-          log << "`" << best.name << "` replaces the declared parameter `" << params[k].key << "`: it leaves the model\n";
-      for (const std::string& r : best.replaces)
-        if (std::none_of(params.begin(), params.end(), [&](const CalibrationParameter& p) { return p.key == r; }))
-          log << "`" << best.name << "` replaces `" << r << "`, which is not a declared parameter here: nothing replaced\n";
-      c1.params.insert(c1.params.end(), best.params.begin(), best.params.end());
-      c1.extra_set = best.set;
-      c1.out_dir = (out / t.dir).string();
-      c1.budget = opt.budget_after;
-      rc = run_calibrate_command(c1, log);
-      if (rc != 0) return rc;
-      t.after = read_calibration(c1.out_dir, c1.params);
-      sims += t.after.runs;
-      t.p = static_cast<int>(c1.params.size());
-      std::vector<DatasetRun> ar;
-      std::vector<std::string> set = best.set;
-      for (const std::string& x : fitted_settings(t.after)) set.push_back(x);
-      add_runs(ar, "after-" + best.name, set, ds.size());
-      rc = run_dataset_jobs(opt, tdir, ds, ar, log);
-      sims += static_cast<int>(ar.size());
-      if (rc == 130) return 130;
-      t.y1.assign(ch.size(), kNaN);
-      const bool ok = mean_of(ar, 0, ds.size(), t.y1).empty();
-      t.r1 = residual(t.y1, 0, nfit_ch);
-      t.chi2 = 0;
-      for (double v : t.r1) t.chi2 += v * v;
-      t.ho = 0;
-      for (double v : residual(t.y1, nfit_ch, ch.size())) t.ho += v * v;
-      if (!ok || !std::isfinite(t.chi2)) t.chi2 = kNaN;
-      if (std::isfinite(t.chi2)) t.st = structures(t.r1, t.p);
-      log << fmtv("  %-16s after its fit: chi^2 %.4g, BIC %.4g, held-out chi^2 %.4g\n", best.name.c_str(), t.chi2,
-                  t.chi2 + t.p * std::log(double(n)), t.ho);
-      tried.push_back(std::move(t));
-    }
-    // Information criteria: -2 ln L = chi^2 + const for Gaussian errors of known s
-    auto bic_of = [&](const Tried& t) { return t.chi2 + t.p * std::log(double(n)); };
-    std::size_t sel = 0;
-    for (std::size_t k = 1; k < tried.size(); ++k)
-      if (std::isfinite(bic_of(tried[k])) && !(bic_of(tried[sel]) <= bic_of(tried[k]))) sel = k;
-    const bool have_best = !tried.empty();
-    static const Tried kNone{};
-    const Tried& chosen = have_best ? tried[sel] : kNone;
-    const CalResult& after = chosen.after;
-    const std::vector<double> y1 = have_best ? chosen.y1 : std::vector<double>(ch.size(), kNaN);
-    const double chi2_1 = have_best ? chosen.chi2 : kNaN, ho1 = have_best ? chosen.ho : kNaN;
-    const int p1 = have_best ? chosen.p : p0;
-    const auto& st1 = chosen.st;
-    const std::string chosen_name = have_best ? cands[chosen.cand].name : std::string();
-    const double bic0 = chi2_0 + p0 * std::log(double(n)), aic0 = chi2_0 + 2 * p0;
-    const double bic1 = chi2_1 + p1 * std::log(double(n)), aic1 = chi2_1 + 2 * p1;
     const bool held = ch.size() > nfit_ch;
-    bool kept = false;
-    if (have_best && std::isfinite(chi2_1)) kept = bic1 < bic0 && (!held || ho1 < ho0);
+    auto bic = [&](double chi2, int p) { return chi2 + p * std::log(double(n)); };
+    auto chi2_of = [](const std::vector<double>& r) {
+      double x = 0;
+      for (double v : r) x += v * v;
+      return x;
+    };
+    // chi^2 per dataset of the values y (fitted and held out)
+    auto chi2_by_dataset = [&](const std::vector<double>& y) {
+      std::vector<double> c(ds.size(), 0.0);
+      for (std::size_t q = 0; q < ch.size(); ++q) {
+        const double r = (y[q] - ch[q].measured) / s[q];
+        c[ch[q].dataset] += r * r;
+      }
+      return c;
+    };
+    auto is_structured = [](const std::vector<std::pair<std::string, ResidualStructure>>& st) {
+      bool x = false;
+      for (const auto& [nm, v] : st) x |= v.structured;
+      return x;
+    };
+    Model m0;
+    m0.param_args = opt.params;
+    m0.cal = before;
+    m0.cal_dir = c0.out_dir;
+    m0.y = y0, m0.r = r0, m0.st = st0;
+    m0.chi2 = chi2_of(r0), m0.ho = chi2_of(residual(y0, nfit_ch, ch.size()));
+    m0.p = p0;
+    m0.name = "declared";
+    std::vector<Model> models = {m0};  // the declared model, then after each kept effect
+    std::vector<std::pair<std::string, std::vector<std::string>>> kept;  // (name, set) of the kept effects
+    std::vector<std::size_t> kept_cands;
+    std::vector<Pass> passes;
+    std::string stop_why;
+    const int ntry = std::max(1, opt.try_count);
+    const std::vector<Channel> fit_ch(ch.begin(), ch.begin() + nfit_ch);
+    for (int k = 1;; ++k) {
+      Pass P;
+      P.k = k;
+      P.from = models.back();
+      const Model& M = P.from;
+      P.structured = is_structured(M.st);
+      const std::string tag = k == 1 ? "" : fmtv("p%d-", k);
+      log << fmtv("== loop pass %d (model: %s): ", k, M.name.c_str())
+          << (P.structured ? "residual structured: " + M.st[0].second.reasons : std::string("residual random within the uncertainty"))
+          << fmtv(" (chi^2 %.3g for %d dof)\n", M.st[0].second.chi2, M.st[0].second.dof);
+      // The candidates: those not kept, and compatible with the kept ones (the rest skipped, with why)
+      std::vector<std::size_t> traced;
+      std::vector<Ranked> skipped;
+      for (std::size_t q = 0; q < cands.size(); ++q) {
+        if (std::find(kept_cands.begin(), kept_cands.end(), q) != kept_cands.end()) continue;
+        const std::string why = incompatible_with_kept(cands[q].set, kept);
+        if (why.empty()) traced.push_back(q);
+        else skipped.push_back({q, {}, {}, "skipped: " + why});
+      }
+      PassEnd end = PassEnd::random;
+      if (P.structured && !traced.empty()) {
+        log << "== loop pass " << k << ": the trace (" << traced.size() << " candidate" << (traced.size() == 1 ? "" : "s")
+            << ", a run each per fitted dataset)\n";
+        for (const Ranked& sk : skipped) log << "  " << cands[sk.cand].name << ": " << sk.status << "\n";
+        std::vector<DatasetRun> cr;
+        for (std::size_t q : traced) {
+          std::vector<std::string> set = M.set;
+          for (const std::string& x : fitted_settings(M.cal)) set.push_back(x);
+          set.insert(set.end(), cands[q].set.begin(), cands[q].set.end());
+          set.insert(set.end(), cands[q].nominal.begin(), cands[q].nominal.end());
+          add_runs(cr, tag + cands[q].name, set, nfit);
+        }
+        rc = run_dataset_jobs(opt, tdir, ds, cr, log);
+        sims += static_cast<int>(cr.size()), P.sims += static_cast<int>(cr.size());
+        if (rc == 130) return 130;
+        const auto S = sensitivities(calibration_run_values(M.cal_dir, M.cal, fitted), M.cal, fitted, fit_ch, s);
+        for (std::size_t j = 0; j < traced.size(); ++j) {
+          Ranked rk{traced[j], {}, {}, "completed"};
+          std::vector<double> y(ch.size(), kNaN);
+          const std::string failed = mean_of(cr, j * nfit * nseeds, nfit, y);
+          if (!failed.empty()) rk.status = failed;
+          for (std::size_t q = 0; q < nfit_ch; ++q) {
+            rk.sig.push_back((y[q] - M.y[q]) / s[q]);
+            if (!std::isfinite(rk.sig.back()) && rk.status == "completed") rk.status = "its run does not give every channel";
+          }
+          if (rk.status == "completed") rk.m = match_signature(S, rk.sig, M.r);
+          P.ranking.push_back(rk);
+        }
+        std::stable_sort(P.ranking.begin(), P.ranking.end(), [](const Ranked& a, const Ranked& b) {
+          const bool ao = a.status == "completed", bo = b.status == "completed";
+          if (ao != bo) return ao;
+          return a.m.cosine > b.m.cosine;
+        });
+        for (const Ranked& rk : P.ranking)
+          log << fmtv("  %-16s cosine %+.3f strength %.3g explains %.0f %%", cands[rk.cand].name.c_str(), rk.m.cosine,
+                      rk.m.strength, 100 * rk.m.explained)
+              << (rk.status == "completed" ? "" : " (" + rk.status + ")") << "\n";
+        // Recalibrate the best-ranked that match (up to --try, cosine >= 0.5), the one with the lowest BIC judged
+        for (std::size_t q = 0; q < P.ranking.size() && static_cast<int>(P.tried.size()) < ntry; ++q) {
+          if (P.ranking[q].status != "completed" || !(P.ranking[q].m.cosine >= 0.5)) break;  // sorted: the rest match less
+          const Candidate& best = cands[P.ranking[q].cand];
+          Tried t;
+          t.cand = P.ranking[q].cand;
+          t.dir = (k == 1 ? std::string("after") : fmtv("after%d", k)) + (q == 0 && k == 1 ? "" : "-" + safe_name(best.name));
+          log << "== loop pass " << k << ": add `" << best.name << "` and calibrate again (" << (out / t.dir).string() << ")\n";
+          CalibrateOptions c1 = c0;
+          // A candidate that replaces parameters of the model (Hertz's modulus for the linear k_n): they leave it
+          for (const std::string& a : M.param_args) {
+            const std::string key = parse_calibration_parameter(a).key;
+            if (std::find(best.replaces.begin(), best.replaces.end(), key) == best.replaces.end()) t.param_args.push_back(a);
+            else log << "`" << best.name << "` replaces the parameter `" << key << "`: it leaves the model\n";
+          }
+          for (const std::string& r : best.replaces)
+            if (std::none_of(M.param_args.begin(), M.param_args.end(),
+                             [&](const std::string& a) { return parse_calibration_parameter(a).key == r; }))
+              log << "`" << best.name << "` replaces `" << r << "`, which is not a parameter of the model here: nothing replaced\n";
+          t.param_args.insert(t.param_args.end(), best.params.begin(), best.params.end());
+          t.set = M.set;
+          t.set.insert(t.set.end(), best.set.begin(), best.set.end());
+          c1.params = t.param_args;
+          c1.extra_set = t.set;
+          c1.out_dir = (out / t.dir).string();
+          c1.budget = opt.budget_after;
+          rc = run_calibrate_command(c1, log);
+          // In the first pass a calibration that cannot fit ends the loop (its exit status); in a later one
+          // the candidate is recorded as not fitted and the passes before it stand
+          if (rc != 0 && (k == 1 || rc == 130)) return rc;
+          if (rc != 0) {
+            log << "  " << best.name << ": its calibration failed (exit " << rc << "): not fitted, not judged\n";
+            t.p = static_cast<int>(c1.params.size());
+            t.y1.assign(ch.size(), kNaN);
+            t.r1.assign(nfit_ch, kNaN);
+            P.tried.push_back(std::move(t));
+            continue;
+          }
+          t.after = read_calibration(c1.out_dir, c1.params);
+          sims += t.after.runs, P.sims += t.after.runs;
+          t.p = static_cast<int>(c1.params.size());
+          std::vector<DatasetRun> ar;
+          std::vector<std::string> set = t.set;
+          for (const std::string& x : fitted_settings(t.after)) set.push_back(x);
+          add_runs(ar, tag + "after-" + best.name, set, ds.size());
+          rc = run_dataset_jobs(opt, tdir, ds, ar, log);
+          sims += static_cast<int>(ar.size()), P.sims += static_cast<int>(ar.size());
+          if (rc == 130) return 130;
+          t.y1.assign(ch.size(), kNaN);
+          const bool ok = mean_of(ar, 0, ds.size(), t.y1).empty();
+          t.r1 = residual(t.y1, 0, nfit_ch);
+          t.chi2 = chi2_of(t.r1);
+          t.ho = chi2_of(residual(t.y1, nfit_ch, ch.size()));
+          if (!ok || !std::isfinite(t.chi2)) t.chi2 = kNaN;
+          if (std::isfinite(t.chi2)) t.st = structures(t.r1, t.p);
+          log << fmtv("  %-16s after its fit: chi^2 %.4g, BIC %.4g, held-out chi^2 %.4g\n", best.name.c_str(), t.chi2,
+                      bic(t.chi2, t.p), t.ho);
+          P.tried.push_back(std::move(t));
+        }
+        std::vector<TriedFit> tf;
+        for (const Tried& t : P.tried) tf.push_back({bic(t.chi2, t.p), t.ho});
+        P.choice = choose_effect(tf, bic(M.chi2, M.p), M.ho, held);
+        end = P.tried.empty() ? PassEnd::no_match : P.choice.kept ? PassEnd::kept : PassEnd::not_kept;
+      } else if (P.structured) {
+        for (const Ranked& sk : skipped) log << "  " << cands[sk.cand].name << ": " << sk.status << "\n";
+        end = PassEnd::no_match;
+      }
+      if (P.structured) P.ranking.insert(P.ranking.end(), skipped.begin(), skipped.end());  // not traced: why
+      const std::string of =
+          P.tried.size() > 1 ? fmtv(" (the lowest BIC of the %zu recalibrated)", P.tried.size()) : std::string();
+      const std::string chosen_name = P.choice.chosen >= 0 ? cands[P.tried[P.choice.chosen].cand].name : std::string();
+      switch (end) {
+        case PassEnd::random: P.conclusion = "the residual is random within the uncertainty: nothing is missing, nothing added"; break;
+        case PassEnd::no_match:
+          P.conclusion = traced.empty() ? "the residual is structured, but no candidate is left that could join the kept effects"
+                                        : "the residual is structured, but no candidate matches it (best cosine below 0.5): nothing added";
+          break;
+        case PassEnd::not_kept:
+          P.conclusion = chosen_name.empty() ? "nothing added: " + P.choice.why
+                                             : "`" + chosen_name + "` tried" + of + " and not kept: " + P.choice.why;
+          break;
+        case PassEnd::kept: P.conclusion = "`" + chosen_name + "` added" + of + ": " + P.choice.why; break;
+      }
+      log << "loop pass " << k << ": " << P.conclusion << "\n";
+      int left = 0;
+      if (end == PassEnd::kept) {
+        const Tried& t = P.tried[P.choice.chosen];
+        kept.push_back({cands[t.cand].name, cands[t.cand].set});
+        kept_cands.push_back(t.cand);
+        Model nm;
+        nm.param_args = t.param_args, nm.set = t.set, nm.cal = t.after, nm.cal_dir = (out / t.dir).string();
+        nm.y = t.y1, nm.r = t.r1, nm.st = t.st, nm.chi2 = t.chi2, nm.ho = t.ho, nm.p = t.p;
+        nm.name = (M.name == "declared" ? std::string() : M.name + " ") + "+ " + cands[t.cand].name;
+        models.push_back(nm);
+        for (std::size_t q = 0; q < cands.size(); ++q)
+          left += std::find(kept_cands.begin(), kept_cands.end(), q) == kept_cands.end() &&
+                  incompatible_with_kept(cands[q].set, kept).empty();
+      }
+      passes.push_back(std::move(P));
+      const NextPass nx = next_pass(end, static_cast<int>(kept.size()), opt.max_effects, left);
+      if (!nx.go_on) {
+        stop_why = nx.why;
+        break;
+      }
+    }
+
+    // The outcome: the declared model against the last one kept
+    const Model& first = models.front();
+    const Model& last = models.back();
+    const bool added_any = models.size() > 1;
+    std::string added_list;
+    for (const auto& [nm, st] : kept) added_list += (added_list.empty() ? "`" : ", `") + nm + "`";
     std::string conclusion;
-    const std::string of = tried.size() > 1 ? fmtv(" (the lowest BIC of the %zu recalibrated)", tried.size()) : std::string();
-    if (!structured) conclusion = "the residual is random within the uncertainty: nothing is missing, nothing added";
-    else if (!have_best) conclusion = "the residual is structured, but no candidate matches it (best cosine below 0.5): nothing added";
-    else if (kept) conclusion = "`" + chosen_name + "` added" + of + ": BIC and the held-out error improve";
-    else conclusion = "`" + chosen_name + "` tried" + of + " and not kept: " +
-                      (!(bic1 < bic0) ? std::string("it does not pay for its parameters (BIC)") : std::string("the held-out datasets do not improve"));
+    if (!added_any) conclusion = passes.front().conclusion;
+    else
+      conclusion = added_list + fmtv(" added (%zu pass%s); the loop stopped: ", passes.size(), passes.size() == 1 ? "" : "es") + stop_why;
     log << "loop: " << conclusion << fmtv("; %d simulations\n", sims);
+    const std::vector<double> y1 = added_any ? last.y : std::vector<double>(ch.size(), kNaN);
+    const Pass& p1 = passes.front();
 
     // 5. Outputs: loop.json
+    auto params_json = [&](const CalResult& c) {
+      ordered_json pa = ordered_json::object();
+      for (std::size_t q = 0; q < c.params.size(); ++q) pa[c.params[q].key] = {{"value", c.theta[q]}, {"sd", num(c.sd[q])}};
+      return pa;
+    };
+    auto structures_json = [&](const std::vector<std::pair<std::string, ResidualStructure>>& st) {
+      ordered_json js = ordered_json::object();
+      for (const auto& [nm, v] : st) js[nm] = structure_json(v);
+      return js;
+    };
+    auto ranking_json = [&](const std::vector<Ranked>& rs) {
+      ordered_json jr = ordered_json::array();
+      for (const Ranked& rk : rs)
+        jr.push_back({{"name", cands[rk.cand].name},
+                      {"source", cands[rk.cand].source},
+                      {"status", rk.status},
+                      {"cosine", rk.m.cosine},
+                      {"strength", rk.m.strength},
+                      {"explained", rk.m.explained},
+                      {"signature_norm", rk.m.norm}});
+      return jr;
+    };
+    auto tried_json = [&](const std::vector<Tried>& ts) {
+      ordered_json jt = ordered_json::array();
+      for (const Tried& t : ts)
+        jt.push_back({{"name", cands[t.cand].name}, {"folder", t.dir}, {"parameters", t.p}, {"chi2", num(t.chi2)},
+                      {"BIC", num(bic(t.chi2, t.p))}, {"held_out_chi2", num(t.ho)}, {"parameters_after", params_json(t.after)},
+                      {"simulations", t.after.runs}});
+      return jt;
+    };
+    auto by_dataset_json = [&](const std::vector<double>& y) {
+      ordered_json jd = ordered_json::object();
+      const std::vector<double> c = chi2_by_dataset(y);
+      for (std::size_t i = 0; i < ds.size(); ++i) jd[ds[i].name] = num(c[i]);
+      return jd;
+    };
     ordered_json j;
     j["command"] = "tiledem loop";
     j["conclusion"] = conclusion;
-    j["added"] = kept ? ordered_json(chosen_name) : ordered_json(nullptr);
-    j["tried"] = have_best ? ordered_json(chosen_name) : ordered_json(nullptr);
-    ordered_json jt = ordered_json::array();
-    for (const Tried& t : tried) {
-      ordered_json pa;
-      for (std::size_t k = 0; k < t.after.params.size(); ++k)
-        pa[t.after.params[k].key] = {{"value", t.after.theta[k]}, {"sd", num(t.after.sd[k])}};
-      jt.push_back({{"name", cands[t.cand].name}, {"folder", t.dir}, {"parameters", t.p}, {"chi2", num(t.chi2)},
-                    {"BIC", num(bic_of(t))}, {"held_out_chi2", num(t.ho)}, {"parameters_after", pa},
-                    {"simulations", t.after.runs}});
-    }
-    j["recalibrated"] = jt;
-    ordered_json jb;
-    for (std::size_t k = 0; k < params.size(); ++k) jb[params[k].key] = {{"value", before.theta[k]}, {"sd", num(before.sd[k])}};
-    j["parameters_before"] = jb;
-    if (have_best) {
-      ordered_json ja;
-      for (std::size_t k = 0; k < after.params.size(); ++k)
-        ja[after.params[k].key] = {{"value", after.theta[k]}, {"sd", num(after.sd[k])}};
-      j["parameters_after"] = ja;
-    }
-    ordered_json js0 = ordered_json::object(), js1 = ordered_json::object();
-    for (const auto& [name, st] : st0) js0[name] = structure_json(st);
-    for (const auto& [name, st] : st1) js1[name] = structure_json(st);
-    j["residual_before"] = js0;
-    if (!st1.empty()) j["residual_after"] = js1;
+    ordered_json jadd = ordered_json::array();
+    for (const auto& [nm, st] : kept) jadd.push_back(nm);
+    j["added"] = jadd;
+    j["stopped"] = stop_why;
+    j["max_effects"] = opt.max_effects;
+    // The first pass's trace and recalibrations (every pass's: "passes")
+    j["tried"] = p1.choice.chosen >= 0 ? ordered_json(cands[p1.tried[p1.choice.chosen].cand].name) : ordered_json(nullptr);
+    j["recalibrated"] = tried_json(p1.tried);
+    j["ranking"] = ranking_json(p1.ranking);
+    j["parameters_before"] = params_json(before);
+    j["parameters_after"] = added_any ? params_json(last.cal) : ordered_json(nullptr);
+    j["residual_before"] = structures_json(first.st);
+    if (added_any) j["residual_after"] = structures_json(last.st);
     ordered_json jc = ordered_json::array();
     for (std::size_t c = 0; c < ch.size(); ++c)
       jc.push_back({{"id", ch[c].id},
@@ -789,25 +972,44 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
                     {"residual_before", num((y0[c] - ch[c].measured) / s[c])},
                     {"residual_after", num((y1[c] - ch[c].measured) / s[c])}});
     j["channels"] = jc;
-    ordered_json jr = ordered_json::array();
-    for (const Ranked& rk : ranking)
-      jr.push_back({{"name", cands[rk.cand].name},
-                    {"source", cands[rk.cand].source},
-                    {"status", rk.status},
-                    {"cosine", rk.m.cosine},
-                    {"strength", rk.m.strength},
-                    {"explained", rk.m.explained},
-                    {"signature_norm", rk.m.norm}});
-    j["ranking"] = jr;
-    j["information_criteria"] = {{"n", n},
-                                 {"before", {{"parameters", p0}, {"chi2", chi2_0}, {"AIC", aic0}, {"BIC", bic0}}},
-                                 {"after", {{"parameters", p1}, {"chi2", num(chi2_1)}, {"AIC", num(aic1)}, {"BIC", num(bic1)}}}};
-    j["held_out"] = {{"channels", ch.size() - nfit_ch}, {"chi2_before", ho0}, {"chi2_after", num(ho1)}};
+    j["information_criteria"] = {
+        {"n", n},
+        {"before", {{"parameters", first.p}, {"chi2", first.chi2}, {"AIC", first.chi2 + 2 * first.p}, {"BIC", bic(first.chi2, first.p)}}},
+        {"after",
+         {{"parameters", last.p},
+          {"chi2", num(added_any ? last.chi2 : kNaN)},
+          {"AIC", num(added_any ? last.chi2 + 2 * last.p : kNaN)},
+          {"BIC", num(added_any ? bic(last.chi2, last.p) : kNaN)}}}};
+    j["held_out"] = {{"channels", ch.size() - nfit_ch}, {"chi2_before", first.ho}, {"chi2_after", num(added_any ? last.ho : kNaN)}};
+    j["chi2_by_dataset"] = {{"before", by_dataset_json(y0)}, {"after", added_any ? by_dataset_json(last.y) : ordered_json(nullptr)}};
+    ordered_json jp = ordered_json::array();
+    for (const Pass& P : passes) {
+      ordered_json q;
+      q["pass"] = P.k;
+      q["model"] = P.from.name;
+      q["model_set"] = P.from.set;
+      q["model_parameters"] = params_json(P.from.cal);
+      q["residual"] = structures_json(P.from.st);
+      q["ranking"] = ranking_json(P.ranking);
+      q["recalibrated"] = tried_json(P.tried);
+      const bool kp = P.choice.kept;
+      q["added"] = kp ? ordered_json(cands[P.tried[P.choice.chosen].cand].name) : ordered_json(nullptr);
+      q["conclusion"] = P.conclusion;
+      const Tried* t = P.choice.chosen >= 0 ? &P.tried[P.choice.chosen] : nullptr;
+      q["chi2"] = {{"before", P.from.chi2}, {"after", t ? num(t->chi2) : ordered_json(nullptr)}};
+      q["BIC"] = {{"before", bic(P.from.chi2, P.from.p)}, {"after", t ? num(bic(t->chi2, t->p)) : ordered_json(nullptr)}};
+      q["held_out_chi2"] = {{"before", P.from.ho}, {"after", t ? num(t->ho) : ordered_json(nullptr)}};
+      q["chi2_by_dataset"] = {{"before", by_dataset_json(P.from.y)}, {"after", t ? by_dataset_json(t->y1) : ordered_json(nullptr)}};
+      q["simulations"] = P.sims;
+      jp.push_back(q);
+    }
+    j["passes"] = jp;
     j["seeds"] = opt.seeds;
     j["simulations"] = sims;
     write_file_atomic((out / "loop.json").string(), j.dump(2) + "\n");
 
-    // PNGs: per dataset the measured and model curves, and the residuals, before and after
+    // PNGs: per dataset the measured curves and each model's (the declared one, then after each kept
+    // effect), and their residuals; per pass the candidates' signatures
     std::vector<std::string> pngs;
     if (opt.plots) {
       try {
@@ -818,18 +1020,25 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
             if (ch[c].dataset == i) idx.push_back(c);
           std::map<std::size_t, int> obs_col;
           for (std::size_t c : idx) obs_col.emplace(ch[c].observable, 0);
-          std::vector<std::string> meas, mod0, mod1, res0, res1;
+          const std::size_t nm_ = models.size();
+          auto model_tag = [&](std::size_t mi) { return mi == 0 ? std::string("before") : nm_ == 2 ? std::string("after") : fmtv("after%zu", mi); };
+          std::vector<std::string> meas;
+          std::vector<std::vector<std::string>> mod(nm_), res(nm_);
           for (auto& [o, col] : obs_col) {
-            const std::string nm = safe_name(ds[i].observables[o].name);
+            const std::string on = safe_name(ds[i].observables[o].name);
             col = static_cast<int>(meas.size());
-            meas.push_back("measured_" + nm), mod0.push_back("before_" + nm), mod1.push_back("after_" + nm);
-            res0.push_back("residual_before_" + nm), res1.push_back("residual_after_" + nm);
+            meas.push_back("measured_" + on);
+            for (std::size_t mi = 0; mi < nm_; ++mi)
+              mod[mi].push_back(model_tag(mi) + "_" + on), res[mi].push_back("residual_" + model_tag(mi) + "_" + on);
           }
           const std::size_t no = meas.size();
-          for (auto* v : {&meas, &mod0, &mod1}) cols.insert(cols.end(), v->begin(), v->end());
-          for (auto* v : {&res0, &res1}) rcols.insert(rcols.end(), v->begin(), v->end());
-          const std::string nm = safe_name(ds[i].name);
-          const std::string csv = (out / ("data_" + nm + ".csv")).string(), rcsv = (out / ("residuals_" + nm + ".csv")).string();
+          cols.insert(cols.end(), meas.begin(), meas.end());
+          for (std::size_t mi = 0; mi < nm_; ++mi) {
+            cols.insert(cols.end(), mod[mi].begin(), mod[mi].end());
+            rcols.insert(rcols.end(), res[mi].begin(), res[mi].end());
+          }
+          const std::string dn = safe_name(ds[i].name);
+          const std::string csv = (out / ("data_" + dn + ".csv")).string(), rcsv = (out / ("residuals_" + dn + ".csv")).string();
           for (const std::string& f : {csv, rcsv}) fs::remove(f);
           std::string xname;
           {
@@ -838,11 +1047,14 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
               const Observable& o = ds[i].observables[ch[c].observable];
               if (xname.empty() && o.is_curve()) xname = o.x_column;
               const double x = o.is_curve() ? o.points[ch[c].point].x : 0.0;
-              std::vector<double> row(1 + 3 * no, kNaN), rr(1 + 2 * no, kNaN);
-              const int k = obs_col[ch[c].observable];
+              std::vector<double> row(1 + (1 + nm_) * no, kNaN), rr(1 + nm_ * no, kNaN);
+              const int kc = obs_col[ch[c].observable];
               row[0] = rr[0] = x;
-              row[1 + k] = ch[c].measured, row[1 + no + k] = y0[c], row[1 + 2 * no + k] = y1[c];
-              rr[1 + k] = (y0[c] - ch[c].measured) / s[c], rr[1 + no + k] = (y1[c] - ch[c].measured) / s[c];
+              row[1 + kc] = ch[c].measured;
+              for (std::size_t mi = 0; mi < nm_; ++mi) {
+                row[1 + (1 + mi) * no + kc] = models[mi].y[c];
+                rr[1 + mi * no + kc] = (models[mi].y[c] - ch[c].measured) / s[c];
+              }
               w.row(row);
               wr.row(rr);
             }
@@ -853,33 +1065,38 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
           m.x_column = "x";
           m.y_columns.assign(cols.begin() + 1, cols.end());
           m.point_columns = m.y_columns;
-          m.title = ds[i].name + (fitted_ds ? " (fitted)" : " (held out)") + ": measured and the model before/after";
+          m.title = ds[i].name + (fitted_ds ? " (fitted)" : " (held out)") + ": measured and the model before/after each kept effect";
           m.x_label = xname.empty() ? "channel" : xname;
           m.y_label = "value (SI, the observable's unit)";
           m.log_y = true;
-          plot_csv_columns(m, (out / ("data_" + nm + ".png")).string());
+          plot_csv_columns(m, (out / ("data_" + dn + ".png")).string());
           LinePlot r;
           r.csv_path = rcsv;
           r.x_column = "x";
           r.y_columns.assign(rcols.begin() + 1, rcols.end());
           r.point_columns = r.y_columns;
-          r.title = ds[i].name + ": normalised residuals before and after";
+          r.title = ds[i].name + ": normalised residuals before and after each kept effect";
           r.x_label = m.x_label;
           r.y_label = "(model - measured) / s";
-          plot_csv_columns(r, (out / ("residuals_" + nm + ".png")).string());
-          pngs.push_back("data_" + nm + ".png");
-          pngs.push_back("residuals_" + nm + ".png");
+          plot_csv_columns(r, (out / ("residuals_" + dn + ".png")).string());
+          pngs.push_back("data_" + dn + ".png");
+          pngs.push_back("residuals_" + dn + ".png");
         }
-        if (!ranking.empty()) {
+        for (const Pass& P : passes) {
+          std::vector<const Ranked*> rs;
+          for (const Ranked& rk : P.ranking)
+            if (!rk.sig.empty()) rs.push_back(&rk);
+          if (rs.empty()) continue;
+          const std::string base_name = P.k == 1 ? "signatures" : fmtv("signatures_pass%d", P.k);
           std::vector<std::string> cols = {"channel", "minus_residual"};
-          for (const Ranked& rk : ranking) cols.push_back("signature_" + safe_name(cands[rk.cand].name));
-          const std::string csv = (out / "signatures.csv").string();
+          for (const Ranked* rk : rs) cols.push_back("signature_" + safe_name(cands[rk->cand].name));
+          const std::string csv = (out / (base_name + ".csv")).string();
           fs::remove(csv);
           {
             CsvWriter w(csv, cols);
             for (std::size_t c = 0; c < nfit_ch; ++c) {
-              std::vector<double> row = {double(c), -r0[c]};
-              for (const Ranked& rk : ranking) row.push_back(rk.sig.empty() ? kNaN : rk.sig[c]);
+              std::vector<double> row = {double(c), -P.from.r[c]};
+              for (const Ranked* rk : rs) row.push_back(rk->sig[c]);
               w.row(row);
             }
           }
@@ -888,10 +1105,10 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
           m.x_column = "channel";
           m.y_columns.assign(cols.begin() + 1, cols.end());
           m.point_columns = {"minus_residual"};
-          m.title = "what is missing (-residual) and each candidate's change at its nominal strength, in units of s";
+          m.title = fmtv("pass %d: what is missing (-residual) and each candidate's change at its nominal strength, in units of s", P.k);
           m.y_label = "per channel / s";
-          plot_csv_columns(m, (out / "signatures.png").string());
-          pngs.push_back("signatures.png");
+          plot_csv_columns(m, (out / (base_name + ".png")).string());
+          pngs.push_back(base_name + ".png");
         }
       } catch (const PlotError& e) {
         log << "no loop plots: " << e.what() << "\n";
@@ -907,10 +1124,11 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     std::string seed_list;
     for (const std::string& sd : opt.seeds) seed_list += (seed_list.empty() ? "" : ",") + sd;
     if (!opt.seeds.empty()) md += " --seeds " + seed_list;
+    if (opt.max_effects > 0) md += fmtv(" --max-effects %d", opt.max_effects);
     md += "\n\n**Conclusion:** " + conclusion + fmtv(". Simulations: %d.\n", sims);
     if (!opt.seeds.empty())
       md += fmtv("\nEvery model value is the mean of %zu runs (case seeds ", opt.seeds.size()) + seed_list +
-            "): both calibrations fit seed means, and a candidate's signature is the mean of its paired differences.\n";
+            "): every calibration fits seed means, and a candidate's signature is the mean of its paired differences.\n";
     md += "\n## Datasets\n\n| dataset | role | case | overrides | channels | source |\n|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < ds.size(); ++i) {
       std::string set;
@@ -920,76 +1138,119 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       md += "| " + ds[i].name + " | " + (i < nfit ? "fitted" : "held out") + " | " + ds[i].case_file + " | " + set + " | " +
             std::to_string(nc) + " | " + ds[i].source + " |\n";
     }
-    md += "\n## Fitted parameters\n\n| parameter | before | after |\n|---|---|---|\n";
     auto pv = [](double v, double sd) { return fmtv("%.5g", v) + (std::isfinite(sd) ? fmtv(" ± %.3g", sd) : std::string(" (sd not determined)")); };
-    // The declared parameters (after: fitted again, or replaced by the candidate), then the candidate's
-    auto after_index = [&](const std::string& key) -> int {
-      for (std::size_t q = 0; q < after.params.size(); ++q)
-        if (after.params[q].key == key) return static_cast<int>(q);
-      return -1;
-    };
-    for (std::size_t k = 0; k < params.size(); ++k) {
-      const int a = have_best ? after_index(params[k].key) : -1;
-      md += "| `" + params[k].key + "` | " + pv(before.theta[k], before.sd[k]) + " | " +
-            (!have_best ? std::string("-") : a >= 0 ? pv(after.theta[a], after.sd[a])
-                                                    : "(replaced by `" + chosen_name + "`)") + " |\n";
+    // Fitted parameters: one column per model (the declared one, then after each kept effect)
+    md += "\n## Fitted parameters\n\n| parameter |";
+    for (const Model& m : models) md += " " + m.name + " |";
+    md += "\n|---|";
+    for (std::size_t q = 0; q < models.size(); ++q) md += "---|";
+    md += "\n";
+    std::vector<std::string> keys;
+    for (const Model& m : models)
+      for (const CalibrationParameter& p : m.cal.params)
+        if (std::find(keys.begin(), keys.end(), p.key) == keys.end()) keys.push_back(p.key);
+    for (const std::string& key : keys) {
+      md += "| `" + key + "` |";
+      std::string gone;  // the kept effect that replaced it
+      bool seen = false;
+      for (std::size_t mi = 0; mi < models.size(); ++mi) {
+        const CalResult& c = models[mi].cal;
+        int a = -1;
+        for (std::size_t q = 0; q < c.params.size(); ++q)
+          if (c.params[q].key == key) a = static_cast<int>(q);
+        if (a < 0 && seen && gone.empty()) gone = kept[mi - 1].first;
+        if (a >= 0) md += " " + pv(c.theta[a], c.sd[a]) + " |", seen = true;
+        else md += seen ? " (replaced by `" + gone + "`) |" : std::string(" (not in the model) |");
+      }
+      md += "\n";
     }
-    for (std::size_t q = 0; have_best && q < after.params.size(); ++q)
-      if (std::none_of(params.begin(), params.end(), [&](const CalibrationParameter& p) { return p.key == after.params[q].key; }))
-        md += "| `" + after.params[q].key + "` | (not in the model) | " + pv(after.theta[q], after.sd[q]) + " |\n";
     md += "\nCalibrations: `before/report.md`";
-    for (const Tried& t : tried) md += ", `" + t.dir + "/report.md` (+ " + cands[t.cand].name + ")";
+    for (const Pass& P : passes)
+      for (const Tried& t : P.tried) md += ", `" + t.dir + "/report.md` (+ " + cands[t.cand].name + ")";
     md += ".\n";
     md += std::string("\n## Residuals\n\nr = (run at the fit − measured) / s, s² = uncertainty² + the simulation's scatter² (") +
           (rep_sd.empty() ? "the first calibration's surrogate noise"
                           : "of a mean over the seeds: the first calibration's replicates about their design points' means") +
-          "; held-out channels: the uncertainty). Structure: least squares of r on an "
+          "; held-out channels: the uncertainty; the same s in every pass). Structure: least squares of r on an "
           "intercept, a trend against each curve's x normalised to [−1, 1] and a hysteresis term (+1 unloading, −1 "
           "loading); structured when χ²'s p < 0.01, a term is beyond 3 se, or the sign runs are too few (z < −2.58).\n\n"
           "| residual | dof | χ² | p | intercept | trend | hysteresis | sign runs (expected, z) | verdict |\n"
           "|---|---|---|---|---|---|---|---|---|\n";
-    for (const auto& [name, st] : st0) md += structure_row("before: " + name, st);
-    for (const auto& [name, st] : st1) md += structure_row("after: " + name, st);
-    md += "\n| channel | role | measured | s | before | r before | after | r after |\n|---|---|---|---|---|---|---|---|\n";
-    for (std::size_t c = 0; c < ch.size(); ++c)
-      md += "| " + ch[c].id + " | " + (c < nfit_ch ? "fitted" : "held out") + fmtv(" | %.5g | %.3g | %.5g | %+.2f | ", ch[c].measured, s[c], y0[c], (y0[c] - ch[c].measured) / s[c]) +
-            (std::isfinite(y1[c]) ? fmtv("%.5g | %+.2f |", y1[c], (y1[c] - ch[c].measured) / s[c]) : std::string("- | - |")) + "\n";
-    md += "\n## Candidates\n\n";
-    if (ranking.empty()) md += "Not traced: the residual is random within the uncertainty.\n";
-    else {
-      md += "Signature: (run with the candidate at its nominal strength − run at the fit) / s per channel; both it and the "
-            "residual projected off the declared parameters' sensitivities (slopes over the calibration's runs). cosine = "
-            "−s·r/(|s||r|); strength α = −s·r/|s|² (in units of the nominal); explained = the share of |r|² that α s removes.\n\n"
-            "| rank | candidate | set | nominal | cosine | strength | explained | source |\n|---|---|---|---|---|---|---|---|\n";
-      for (std::size_t k = 0; k < ranking.size(); ++k) {
-        const Candidate& c = cands[ranking[k].cand];
-        std::string set, nom;
-        for (const std::string& x : c.set) set += (set.empty() ? "`" : ", `") + x + "`";
-        for (const std::string& x : c.nominal) nom += (nom.empty() ? "`" : ", `") + x + "`";
-        md += fmtv("| %zu | ", k + 1) + c.name + " | " + set + " | " + nom + " | " +
-              (ranking[k].status == "completed" ? fmtv("%+.3f | %.3g | %.0f %%", ranking[k].m.cosine, ranking[k].m.strength,
-                                                      100 * ranking[k].m.explained)
-                                                : "- | - | " + ranking[k].status) +
-              " | " + c.source + " |\n";
+    for (const Model& m : models)
+      for (const auto& [nm, st] : m.st) md += structure_row(m.name + ": " + nm, st);
+    md += "\n| channel | role | measured | s |";
+    for (const Model& m : models) md += " " + m.name + " | r |";
+    md += "\n|---|---|---|---|";
+    for (std::size_t q = 0; q < models.size(); ++q) md += "---|---|";
+    md += "\n";
+    for (std::size_t c = 0; c < ch.size(); ++c) {
+      md += "| " + ch[c].id + " | " + (c < nfit_ch ? "fitted" : "held out") + fmtv(" | %.5g | %.3g |", ch[c].measured, s[c]);
+      for (const Model& m : models)
+        md += std::isfinite(m.y[c]) ? fmtv(" %.5g | %+.2f |", m.y[c], (m.y[c] - ch[c].measured) / s[c]) : std::string(" - | - |");
+      md += "\n";
+    }
+    // Each pass
+    for (const Pass& P : passes) {
+      md += fmtv("\n## Pass %d: from the model `%s`\n\n", P.k, P.from.name.c_str()) + "**" + P.conclusion + ".** ";
+      md += fmtv("Residual at its fit: χ² %.4g for %d dof, ", P.from.st[0].second.chi2, P.from.st[0].second.dof) +
+            (P.structured ? "structured (" + P.from.st[0].second.reasons + ")" : std::string("random within the uncertainty")) +
+            fmtv(". Simulations in this pass: %d.\n", P.sims);
+      if (!P.from.set.empty()) {
+        md += "\nThe model's settings (the kept effects): ";
+        for (std::size_t q = 0; q < P.from.set.size(); ++q) md += (q ? ", `" : "`") + P.from.set[q] + "`";
+        md += "; signatures at its fit with them on.\n";
+      }
+      if (P.ranking.empty()) md += "\nNot traced: the residual is random within the uncertainty.\n";
+      else {
+        md += "\nSignature: (run with the candidate at its nominal strength − run at the fit) / s per channel; both it and the "
+              "residual projected off the model's parameters' sensitivities (slopes over its calibration's runs). cosine = "
+              "−s·r/(|s||r|); strength α = −s·r/|s|² (in units of the nominal); explained = the share of |r|² that α s removes.\n\n"
+              "| rank | candidate | set | nominal | cosine | strength | explained | source |\n|---|---|---|---|---|---|---|---|\n";
+        for (std::size_t q = 0; q < P.ranking.size(); ++q) {
+          const Candidate& c = cands[P.ranking[q].cand];
+          std::string set, nom;
+          for (const std::string& x : c.set) set += (set.empty() ? "`" : ", `") + x + "`";
+          for (const std::string& x : c.nominal) nom += (nom.empty() ? "`" : ", `") + x + "`";
+          const bool sk = P.ranking[q].status.rfind("skipped", 0) == 0;
+          md += (sk ? std::string("| - | ") : fmtv("| %zu | ", q + 1)) + c.name + " | " + set + " | " + nom + " | " +
+                (P.ranking[q].status == "completed" ? fmtv("%+.3f | %.3g | %.0f %%", P.ranking[q].m.cosine, P.ranking[q].m.strength,
+                                                           100 * P.ranking[q].m.explained)
+                                                    : "- | - | " + P.ranking[q].status) +
+                " | " + c.source + " |\n";
+        }
+      }
+      if (!P.tried.empty() || P.structured) {
+        md += "\n| model | p | χ² (fitted) | AIC | BIC | χ² held out |";
+        for (std::size_t i = 0; i < ds.size(); ++i) md += " χ² " + ds[i].name + " |";
+        md += "\n|---|---|---|---|---|---|";
+        for (std::size_t i = 0; i < ds.size(); ++i) md += "---|";
+        md += "\n";
+        auto row = [&](const std::string& what, int p, double chi2, double ho, const std::vector<double>& y) {
+          std::string r = fmtv("| %s | %d | %.4g | %.4g | %.4g | %s |", what.c_str(), p, chi2, chi2 + 2 * p, bic(chi2, p),
+                               held ? fmtv("%.4g", ho).c_str() : "-");
+          for (double v : chi2_by_dataset(y)) r += fmtv(" %.4g |", v);
+          return r + "\n";
+        };
+        md += row(P.from.name + " (before)", P.from.p, P.from.chi2, P.from.ho, P.from.y);
+        for (std::size_t q = 0; q < P.tried.size(); ++q) {
+          const Tried& t = P.tried[q];
+          std::string pa;
+          for (std::size_t a = 0; a < t.after.params.size(); ++a)
+            pa += (a ? ", " : "") + t.after.params[a].key + " " + pv(t.after.theta[a], t.after.sd[a]);
+          md += row("+ " + cands[t.cand].name +
+                        (static_cast<int>(q) == P.choice.chosen ? (P.choice.kept ? " **kept**" : " (lowest BIC, not kept)") : "") +
+                        " (" + pa + ")",
+                    t.p, t.chi2, t.ho, t.y1);
+        }
       }
     }
-    md += "\n## Information criteria and held-out error\n\n−2 ln L = χ² + const for Gaussian errors of known s; "
-          "AIC = χ² + 2p, BIC = χ² + p ln n (n = fitted channels). The decision uses BIC: its penalty (ln n per "
-          "parameter) is the larger for n ≥ 8 and it picks the true model as n grows, so the loop does not add an "
-          "effect the data do not demand.\n\n| model | p | χ² (fitted) | AIC | BIC | χ² held out |\n|---|---|---|---|---|---|\n";
-    md += fmtv("| before | %d | %.4g | %.4g | %.4g | %s |\n", p0, chi2_0, aic0, bic0, held ? fmtv("%.4g", ho0).c_str() : "-");
-    for (std::size_t k = 0; k < tried.size(); ++k) {
-      const Tried& t = tried[k];
-      md += fmtv("| after (+ %s)%s | %d | %.4g | %.4g | %.4g | %s |\n", cands[t.cand].name.c_str(),
-                 k == sel ? (tried.size() > 1 ? " **lowest BIC**" : "") : "", t.p, t.chi2, t.chi2 + 2 * t.p, bic_of(t),
-                 held ? fmtv("%.4g", t.ho).c_str() : "-");
-    }
-    md += fmtv("\nn = %d fitted channels, %zu held out.\n", n, ch.size() - nfit_ch);
-    md += fmtv("\n## Simulations\n\n%d in all: %d in the first calibration, %zu at its fit, %zu for the signatures",
-               sims, before.runs, base.size(), structured ? cands.size() * nfit : std::size_t(0));
-    for (const Tried& t : tried)
-      md += fmtv(", %d in the second calibration with %s, %zu at its fit", t.after.runs, cands[t.cand].name.c_str(), ds.size());
-    md += ".\n";
+    md += fmtv("\nn = %d fitted channels, %zu held out. −2 ln L = χ² + const for Gaussian errors of known s; "
+               "AIC = χ² + 2p, BIC = χ² + p ln n. The decision uses BIC: its penalty (ln n per parameter) is the larger "
+               "for n ≥ 8 and it picks the true model as n grows, so the loop does not add an effect the data do not demand.\n",
+               n, ch.size() - nfit_ch);
+    md += fmtv("\n## Simulations\n\n%d in all: %d in the first calibration, %zu at its fit", sims, before.runs, base.size());
+    for (const Pass& P : passes) md += fmtv("; pass %d: %d", P.k, P.sims);
+    md += " (its signatures, calibrations and the runs at their fits).\n";
     if (!pngs.empty()) {
       md += "\n## Plots\n\n";
       for (const std::string& p : pngs) md += "- `" + p + "`\n";

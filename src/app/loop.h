@@ -24,8 +24,14 @@
 //  4. Add the best (cosine >= 0.5: it explains a quarter of the residual or more): calibrate again
 //     with its parameters (DIR/after), one run at the new fit per dataset; keep it only when the BIC of
 //     the fitted datasets falls and the held-out datasets' chi^2 falls too.
-//  5. Report: DIR/loop.json, DIR/report.md and PNGs (measured and model before/after, residuals
-//     before/after, the candidates' matched signatures).
+//  5. Passes: after an effect is kept, the same again from the model with it (its set on in every run, its
+//     params calibrated with the model's): the residual at the new fit; if structured, a trace of the
+//     candidates not kept at that fit (one whose set assigns a key a kept one assigns, a contact slot,
+//     is skipped: incompatible_with_kept), recalibrations, keep or not (choose_effect); stop when the
+//     residual is random, nothing matches, nothing pays, no candidate is left or --max-effects effects
+//     are kept (next_pass; default no limit).
+//  6. Report: DIR/loop.json, DIR/report.md and PNGs (measured and each model, its residuals, per pass
+//     the candidates' matched signatures), every pass with its error before and after per dataset.
 #pragma once
 #include <iosfwd>
 #include <string>
@@ -46,12 +52,45 @@ struct LoopOptions : JobSettings {
   std::vector<std::string> seeds;      // case `seed` values: every run (both calibrations', the residual's, the
                                        // trace's) at each, averaged (empty: the cases' own seed, one run)
   int try_count = 2;                   // recalibrate up to this many best-ranked matching candidates; keep the lowest BIC
+  int max_effects = 0;                 // effects added at most, one per pass (0: no limit; the loop stops by itself
+                                       // when the residual is random, nothing matches, nothing pays or no candidate is left)
   bool plots = true;
 };
 
 // The command. Never throws; exit status: 0 done (whatever it concluded), 2 bad input (nothing run),
 // 3 a run the residual needs failed, or a calibration's own status (3, 130).
 int run_loop_command(const LoopOptions& opt, std::ostream& log);
+
+// ---- The passes (docs/loop.md, "Passes") ---------------------------------------------------------------
+
+// Whether a candidate can join the effects already kept: "" when it can; else why not: its `set`
+// assigns a key (a contact slot, `contact.normal`, or any other case key) that a kept effect's `set`
+// assigns too, so that it would replace that effect rather than add to it. kept: (name, set) of each
+// kept effect. Removals (`~key.path`) occupy nothing.
+std::string incompatible_with_kept(const std::vector<std::string>& set,
+                                   const std::vector<std::pair<std::string, std::vector<std::string>>>& kept);
+
+// The choice among the candidates recalibrated in one pass: the lowest BIC among those with a finite
+// one (`chosen`, -1 when none), kept only if its BIC is below the current model's (bic_now) and, with
+// held-out data, its held-out chi^2 below the current model's (held_out_now).
+struct TriedFit {
+  double bic = 0, held_out_chi2 = 0;
+};
+struct PassChoice {
+  int chosen = -1;
+  bool kept = false;
+  std::string why;  // for the report: what decided
+};
+PassChoice choose_effect(const std::vector<TriedFit>& tried, double bic_now, double held_out_now, bool have_held_out);
+
+// How a pass ended, and whether the loop goes on to another: only after an effect was kept, while
+// fewer than max_effects (0: no limit) are kept and a compatible, untried candidate is left.
+enum class PassEnd { random, no_match, not_kept, kept };
+struct NextPass {
+  bool go_on = false;
+  std::string why;  // why the loop stops ("" when it goes on)
+};
+NextPass next_pass(PassEnd end, int effects_kept, int max_effects, int candidates_left);
 
 // ---- The pieces, for tests --------------------------------------------------------------------------
 

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "loop.h"
@@ -144,4 +145,65 @@ TEST_CASE("replicate scatter: the sd of a seed mean, robust and relative, exactl
   for (int p = 0; p < 200; p += 10)
     for (double& v : groups[p]) v = (p + 1) + 10 * (v - (p + 1));
   CHECK(replicate_sd_of_mean(groups, 3, 50) == Approx(0.1 * 50 / std::sqrt(3.0)).epsilon(0.25));
+}
+
+TEST_CASE("loop passes: a candidate in a slot a kept effect holds is incompatible, one in another slot joins", "[loop]") {
+  // The candidates of assets/candidates/compression.yaml after the hysteretic normal contact was kept
+  const std::vector<std::pair<std::string, std::vector<std::string>>> hyst = {{"hysteretic", {"contact.normal=hysteretic"}}};
+  const std::string hz = incompatible_with_kept({"contact.normal=hertz", "~stages.*.kn_N_m"}, hyst);
+  INFO(hz);
+  CHECK(hz.find("contact.normal") != std::string::npos);
+  CHECK(hz.find("hysteretic") != std::string::npos);
+  const std::vector<std::string> capillary = {"contact.cohesion=capillary", "pairs.*.surface_tension_N_m=0.072"};
+  CHECK(incompatible_with_kept(capillary, hyst).empty());
+  CHECK(incompatible_with_kept({"contact.rolling=epsd"}, hyst).empty());
+  CHECK(incompatible_with_kept({"contact.normal=hertz"}, {}).empty());  // nothing kept: everything joins
+  // With the bridges kept too, SJKR cohesion would take their slot
+  auto both = hyst;
+  both.push_back({"capillary", capillary});
+  const std::string sj = incompatible_with_kept({"contact.cohesion=sjkr"}, both);
+  CHECK(sj.find("contact.cohesion") != std::string::npos);
+  CHECK(sj.find("capillary") != std::string::npos);
+  // Any key both set counts (not only a slot), a removal occupies nothing
+  CHECK(!incompatible_with_kept({"pairs.*.surface_tension_N_m=0.05"}, both).empty());
+  CHECK(incompatible_with_kept({"~stages.*.kn_N_m"}, {{"hertz", {"contact.normal=hertz", "~stages.*.kn_N_m"}}}).empty());
+}
+
+TEST_CASE("loop passes: the lowest BIC is judged, kept only when BIC and the held-out chi^2 fall", "[loop]") {
+  // The recalibrated candidates of docs/loop.md's hidden set (BIC after: hysteretic 14.2, hertz 35.3,
+  // capillary 74.6; before 115.0 held out, BIC 89.6): the lowest BIC is judged, not the first ranked
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  PassChoice c = choose_effect({{35.3, 51.3}, {14.2, 18.5}, {74.6, 10.0}, {nan, 1.0}}, 89.6, 115.0, true);
+  CHECK(c.chosen == 1);
+  CHECK(c.kept);
+  // Its held-out chi^2 not below the model's: not kept, though its BIC falls
+  c = choose_effect({{35.3, 51.3}, {14.2, 136.0}}, 89.6, 115.0, true);
+  CHECK(c.chosen == 1);
+  CHECK(!c.kept);
+  CHECK(c.why.find("held-out") != std::string::npos);
+  // ... unless there are no held-out data
+  CHECK(choose_effect({{14.2, 136.0}}, 89.6, 0.0, false).kept);
+  // BIC not below the model's: it does not pay for its parameter
+  c = choose_effect({{93.8, 20.0}}, 36.4, 473.5, true);
+  CHECK(c.chosen == 0);
+  CHECK(!c.kept);
+  CHECK(c.why.find("BIC") != std::string::npos);
+  // Nothing gave every channel, or nothing recalibrated
+  CHECK(choose_effect({{nan, 1.0}}, 89.6, 115.0, true).chosen == -1);
+  CHECK(!choose_effect({}, 89.6, 115.0, true).kept);
+}
+
+TEST_CASE("loop passes: the loop goes on only after a kept effect, below the limit, with a candidate left", "[loop]") {
+  CHECK(!next_pass(PassEnd::random, 0, 0, 5).go_on);
+  CHECK(!next_pass(PassEnd::no_match, 1, 0, 3).go_on);
+  CHECK(!next_pass(PassEnd::not_kept, 1, 0, 3).go_on);
+  CHECK(next_pass(PassEnd::kept, 1, 0, 3).go_on);  // no limit (the default)
+  CHECK(next_pass(PassEnd::kept, 1, 2, 3).go_on);
+  const NextPass lim = next_pass(PassEnd::kept, 1, 1, 3);  // --max-effects 1: one pass, as before
+  CHECK(!lim.go_on);
+  CHECK(lim.why.find("--max-effects") != std::string::npos);
+  CHECK(!next_pass(PassEnd::kept, 2, 2, 3).go_on);
+  const NextPass none = next_pass(PassEnd::kept, 2, 0, 0);  // every slot taken or every candidate kept
+  CHECK(!none.go_on);
+  CHECK(none.why.find("no candidate") != std::string::npos);
 }

@@ -20,7 +20,7 @@
 # Bad input (a candidate key the case refuses) exits 2 before anything runs.
 # Usage: cli_loop.sh PATH/TO/tiledem REPO_ROOT
 # CLI_LOOP_KEEP=DIR: work in DIR and keep it (to read the reports)
-source "$(dirname "$0")/lib/loop_setup.sh"
+source "$(dirname "$0")/lib/loop_setup.sh" || { echo "FAIL: cannot read $(dirname "$0")/lib/loop_setup.sh" >&2; exit 2; }
 
 cp "$repo/tests/inputs/small_press.yaml" press.yaml
 cands="$repo/assets/candidates/compression.yaml"
@@ -34,43 +34,15 @@ truth() {  # name, extra --set ...: one specimen per truth seed
       --threads 1 --no-plots > "truth_${n}_s$sd.log" 2>&1 || { cat "truth_${n}_s$sd.log"; fail "the truth run $n (seed $sd) failed"; }
   done
 }
-truth hidden "${hyst[@]}" & truth hidden40 "${hyst[@]}" --set walls.1.motion.target_high_Pa=40000 & wait
-truth control & truth control40 --set walls.1.motion.target_high_Pa=40000 & wait
+truth hidden "${hyst[@]}" & t1=$!
+truth hidden40 "${hyst[@]}" --set walls.1.motion.target_high_Pa=40000 & t2=$!
+wait_ok $t1 $t2
+truth control & t1=$!
+truth control40 --set walls.1.motion.target_high_Pa=40000 & t2=$!
+wait_ok $t1 $t2
 
-# A dataset from a truth run: per cycle the two moduli and the irreversible strain, seeded noise
-dataset() {  # folder, truth folder, extra override, seed
-  mkdir -p "$1"
-  python3 - "$2" "$1" "$4" "${truth_seeds[@]}" <<'PY'
-import csv, random, sys
-# The measurement: per cycle the mean over the specimens (the truth seeds), as a lab averages its tests
-runs = [list(csv.DictReader(open(f"{sys.argv[1]}_s{sd}/compression_cycles.csv"))) for sd in sys.argv[4:]]
-assert len({len(r) for r in runs}) == 1, "the truth specimens ran different numbers of cycles"
-rows = [{k: (v if k == "cycle" else sum(float(r[i][k]) for r in runs) / len(runs)) for k, v in runs[0][i].items()}
-        for i in range(len(runs[0]))]
-rng = random.Random(int(sys.argv[3]))
-# (column, noise, uncertainty): the noise added to each value, and the stated standard uncertainty of
-# the measurement = the noise and the scatter of a mean of three specimens combined (the model's own
-# scatter is the loop's: it measures it from its replicates). One specimen's sd over six seeds (11-13,
-# 21-23; relative, per cycle): moduli 3-12 %, irreversible strain 6-63 %; a mean of three: up to 7 % and
-# 36 %; with the noise (5 %, 25 %): 7 % (moduli) and 45 % (irreversible strain)
-for col, noise, unc in (("modulus_loading_Pa", 0.05, 0.07), ("modulus_unloading_Pa", 0.05, 0.07),
-                        ("irreversible_strain", 0.25, 0.45)):
-    with open(f"{sys.argv[2]}/{col}.csv", "w") as f:
-        f.write(f"cycle,{col},uncertainty\n")
-        for r in rows:
-            v = float(r[col])
-            f.write(f"{r['cycle']},{v * (1 + noise * rng.gauss(0, 1))!r},{unc * v!r}\n")
-PY
-  cat > "$1/dataset.yaml" <<YAML
-source: made by tiledem run tests/inputs/small_press.yaml ($2; tests/scripts/cli_loop.sh), noise 5 % (moduli), 25 % (irreversible strain)
-case: ../press.yaml
-set: ['$four'$3]
-observables:
-  - {curve: {file: compression_cycles.csv, x: cycle, y: modulus_loading_Pa, points: modulus_loading_Pa.csv}, unit: Pa, branch: loading}
-  - {curve: {file: compression_cycles.csv, x: cycle, y: modulus_unloading_Pa, points: modulus_unloading_Pa.csv}, unit: Pa, branch: unloading}
-  - {curve: {file: compression_cycles.csv, x: cycle, y: irreversible_strain, points: irreversible_strain.csv}, unit: '1'}
-YAML
-}
+dataset_source=tests/scripts/cli_loop.sh
+source "$repo/tests/scripts/lib/press_dataset.sh"
 dataset hidden truth_hidden "" 1
 dataset hidden40 truth_hidden40 ", 'walls.1.motion.target_high_Pa=40000'" 2
 dataset control truth_control "" 3
@@ -102,6 +74,9 @@ set -e
   grep -q "bad2.yaml:8: candidates.0.extra: unknown key" bad2.log ||
   { cat bad2.log; fail "a malformed candidates file not refused with its lines (exit $rc)"; }
 
+# One pass (--max-effects 1): the hidden set holds one effect, and a second pass (a trace of the three
+# candidates left, recalibrations with three parameters) would cost minutes, under ASan more; the passes
+# are tested in [loop] and shown on two hidden effects by tools/loop/press_two_effects.sh.
 # Under the sanitizers (tools/test-sanitize.sh sets TILEDEM_SANITIZED; runs are ~4.5 times slower
 # there) the same pipeline runs with two seeds and one recalibration, and only its completion and
 # outputs are checked: that pass is for memory errors and undefined behaviour; the verdicts need the
@@ -109,7 +84,7 @@ set -e
 if [ -n "${TILEDEM_SANITIZED:-}" ]; then seeds=1,2; tries=1; else seeds=${CLI_LOOP_SEEDS:-1,2,3}; tries=3; fi
 loop() {  # name
   /usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "$1" --held-out "${1}40" --params 'pairs.*.kn_N_m=log[1000,8000]' \
-    --candidates "$cands" --budget 5 --budget-after 8 --try $tries --seeds "$seeds" --jobs 2 --out "loop_$1" > "loop_$1.log" 2>&1 ||
+    --candidates "$cands" --budget 5 --budget-after 8 --try $tries --seeds "$seeds" --max-effects 1 --jobs 2 --out "loop_$1" > "loop_$1.log" 2>&1 ||
     { cat "loop_$1.log"; fail "the loop on $1 failed"; }
   grep -v "^\[" "loop_$1.log" | grep -v "^ *run " || true
 }
@@ -148,7 +123,7 @@ print("hidden: recalibrated", [(t["name"], t["parameters"], round(t["chi2"], 1),
 matching = [r["name"] for r in h["ranking"] if r["cosine"] >= 0.5][:3]
 assert [t["name"] for t in rc3] == matching, (rc3, h["ranking"])
 assert min(rc3, key=lambda t: t["BIC"])["name"] == "hysteretic", rc3
-assert h["added"] == "hysteretic", h["conclusion"]
+assert h["added"] == ["hysteretic"], h["conclusion"]
 # hertz replaces the declared k_n: when recalibrated (its cosine ranged 0.50-0.93 over the specimens
 # tried, once just below the 0.5 that makes it match), its second fit has the modulus alone (p = 1)
 hz = [t for t in rc3 if t["name"] == "hertz"]
@@ -167,7 +142,7 @@ k1 = h["parameters_after"]["pairs.*.kn_N_m"]
 for p, truth in ((k21, 3.0), (k1, 2000.0)):
     assert abs(p["value"] - truth) < 3 * p["sd"] and p["sd"] < 0.35 * p["value"], (p, truth)
 assert c["residual_before"]["all fitted"]["verdict"].startswith("random"), c["residual_before"]
-assert c["added"] is None and c["ranking"] == [], c["conclusion"]
+assert c["added"] == [] and c["ranking"] == [], c["conclusion"]
 PY
 for f in report.md loop.json; do [ -f "loop_hidden/$f" ] || fail "no $f"; done
 

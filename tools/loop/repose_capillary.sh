@@ -19,12 +19,13 @@
 #    the smaller base are what a larger mu_r cannot give at once, and both candidates give them; the
 #    coordination number (3.45 with bridges against 2.6-2.8 without) is what the second fits tell apart.
 #  - ctl: the declared model itself (mu_r 0.5, no bridges): random within the uncertainty, nothing added.
-# Not in the suite: its outcome depends on the specimen (docs/loop.md, "liquid bridges hidden in a repose
-# heap": on one set of trajectories it names capillary and recovers theta, on another, the same physics
-# with round-off-different trajectories, the residual is structured but no candidate matches).
+# Not in the suite, and it FAILS today (docs/loop.md, "liquid bridges hidden in a repose heap"): on one
+# specimen it named capillary and recovered theta; with replicates (this script) the declared fit runs to
+# mu_r's bound, 1.5, where the nominal bridges' signature is far outside the linear range, and no
+# candidate matches: the residual is structured, nothing is added (the control stays random).
 # Usage: tools/loop/repose_capillary.sh build/src/tiledem .   (about 4 minutes on 2 cores)
 # CLI_LOOP_KEEP=DIR: work in DIR and keep it (to read the reports)
-source "$(dirname "$0")/../../tests/scripts/lib/loop_setup.sh"
+source "$(dirname "$0")/../../tests/scripts/lib/loop_setup.sh" || { echo "FAIL: cannot read the loop scripts' setup (run this script from its place in the repository)" >&2; exit 2; }
 
 cp "$repo/tests/inputs/repose_pour.yaml" pour.yaml
 cap=(--set contact.cohesion=capillary --set 'pairs.*.surface_tension_N_m=0.072' --set 'pairs.*.liquid_volume_m3=4.2e-12'
@@ -37,8 +38,12 @@ truth() {  # name, --set ...: one specimen per truth seed
       { cat "truth_${n}_s$sd.log"; fail "the truth run $n (seed $sd) failed"; }
   done
 }
-truth cap "${cap[@]}" & truth cap800 "${cap[@]}" --set sources.0.count=800 & wait
-truth ctl --set pairs.0.rolling_friction=0.5 & truth ctl800 --set pairs.0.rolling_friction=0.5 --set sources.0.count=800 & wait
+truth cap "${cap[@]}" & t1=$!
+truth cap800 "${cap[@]}" --set sources.0.count=800 & t2=$!
+wait_ok $t1 $t2
+truth ctl --set pairs.0.rolling_friction=0.5 & t1=$!
+truth ctl800 --set pairs.0.rolling_friction=0.5 --set sources.0.count=800 & t2=$!
+wait_ok $t1 $t2
 
 dataset() {  # folder, truth folder, extra override
   mkdir -p "$1"
@@ -63,7 +68,7 @@ dataset ctl800 truth_ctl800 "'sources.0.count=800'"
 
 loop() {  # name
   /usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "$1" --held-out "${1}800" --params 'pairs.0.rolling_friction=[0.05,1.5]' \
-    --candidates "$repo/tests/inputs/repose_candidates.yaml" --budget 5 --budget-after 8 --try 2 --seeds "${CLI_LOOP_SEEDS:-1,2,3}" --jobs 2 --out "loop_$1" \
+    --candidates "$repo/tests/inputs/repose_candidates.yaml" --budget 5 --budget-after 8 --try 2 --max-effects 1 --seeds "${CLI_LOOP_SEEDS:-1,2,3}" --jobs 2 --out "loop_$1" \
     > "loop_$1.log" 2>&1 || { cat "loop_$1.log"; fail "the loop on $1 failed"; }
   grep -E "^(residual|loop):|cosine|after its fit" "loop_$1.log" || true
 }
@@ -74,14 +79,14 @@ import json, sys
 h, c = (json.load(open(p)) for p in sys.argv[1:3])
 print("cap: ranking", [(r["name"], round(r["cosine"], 3)) for r in h["ranking"]])
 print("cap: recalibrated", [(t["name"], round(t["chi2"], 2), round(t["BIC"], 2)) for t in h["recalibrated"]])
-print("cap: after", h["parameters_after"], "; simulations", h["simulations"], "; control", c["simulations"])
+print("cap: after", h.get("parameters_after"), "; simulations", h["simulations"], "; control", c["simulations"])
 assert h["residual_before"]["all fitted"]["verdict"] == "structured", h["residual_before"]
-assert h["added"] == "capillary", h["conclusion"]
+assert h["added"] == ["capillary"], "capillary not added: " + h["conclusion"]
 ic = h["information_criteria"]
 assert ic["after"]["BIC"] < ic["before"]["BIC"] and h["held_out"]["chi2_after"] < h["held_out"]["chi2_before"]
 theta = h["parameters_after"]["pairs.*.contact_angle_deg"]["value"]
 assert abs(theta - 80) < 6, theta
 assert c["residual_before"]["all fitted"]["verdict"].startswith("random"), c["residual_before"]
-assert c["added"] is None and c["ranking"] == [], c["conclusion"]
+assert c["added"] == [] and c["ranking"] == [], c["conclusion"]
 PY
 echo "repose_capillary: ok"

@@ -8,3 +8,5 @@ if [ -n "${CLI_LOOP_KEEP:-}" ]; then tmp=$CLI_LOOP_KEEP; mkdir -p "$tmp"; else t
 cd "$tmp"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 export OMP_NUM_THREADS=1
+# wait_ok PID...: wait for background runs, failing if any failed (a plain `wait` returns 0 whatever they returned)
+wait_ok() { local p; for p in "$@"; do wait "$p" || fail "a background run failed"; done; }
