@@ -1,8 +1,9 @@
 // The short ring shear cell (tests/inputs/shear_cell_short.yaml: x16, one pre-shear at 4 kPa) run
 // through the production path: a completed run gives a steady-state angle within physical bounds, and a
 // cell not filled enough or a lid that never reaches the bed fails the run with a message instead of
-// giving a number. The angle grows with mu_gg in the cell with rough vanes
-// (tests/inputs/shear_cell_short_rough.yaml); in the plain cell at x16 the 4 mm vanes are smaller than
+// giving a number. In the cell with rough vanes (tests/inputs/shear_cell_short_rough.yaml), without
+// rolling resistance, the angle grows with mu_gg (with the case's mu_r 0.19 the growth is smaller than
+// one pre-shear's scatter between specimens); in the plain cell at x16 the 4 mm vanes are smaller than
 // the granules and the measured tau / sigma follows the walls, not mu_gg (docs/calibration.md).
 #include <catch2/catch.hpp>
 
@@ -69,22 +70,40 @@ TEST_CASE("short shear cell: the torque-derived tau / sigma and the inertial num
   CHECK(m.at("inertial_number") < 2e-2);
 }
 
-TEST_CASE("short shear cell with rough vanes: the steady-flow angle grows with the granules' friction mu_gg",
+TEST_CASE("short shear cell with rough vanes: without rolling resistance the steady-flow angle grows with mu_gg",
           "[shear_cell][run]") {
   // The bed shears between the rough vane tips (mu 1 on lid and floor vanes), so tau / sigma is the
   // bed's own. Sheared assemblies of frictional spheres: the macroscopic friction rises with the
   // contact friction and levels off above about 0.5 (da Cruz et al. 2005, Phys. Rev. E 72, 021309;
-  // Chialvo, Sun & Sundaresan 2012, Phys. Rev. E 85, 021305); the rolling resistance (mu_r 0.19)
-  // keeps it well above the frictionless value at small mu. Measured: 27.2 deg at mu_gg 0.1, 31.3 at
-  // 0.5, 33.1 at 0.9 (one pre-shear at 4 kPa, ~1000 granules). The window means scatter by about
-  // 1 deg at x16 (test_wall_friction.cpp), so 3 deg is three times the scatter.
-  const RunResult low = run_short({"pairs.0.friction=0.1"}, "rough_mu_low", nullptr, kRough);
-  const RunResult high = run_short({"pairs.0.friction=0.9"}, "rough_mu_high", nullptr, kRough);
-  REQUIRE(low.status == RunStatus::completed);
-  REQUIRE(high.status == RunStatus::completed);
-  const double a = low.summary.metrics.at("phi_sf_deg"), b = high.summary.metrics.at("phi_sf_deg");
-  INFO("phi_sf " << a << " deg at mu_gg 0.1, " << b << " deg at mu_gg 0.9");
+  // Chialvo, Sun & Sundaresan 2012, Phys. Rev. E 85, 021305). The case's rolling resistance (mu_r 0.19)
+  // masks it in this short case: one pre-shear's angle scatters by 2-4 deg between specimens, and over
+  // three seeds (2024 = the case's, 2, 3) mu_gg 0 gave 22.5, 23.2, 25.7 deg and 0.9 gave 24.2-33.5, a
+  // rise of 1.5 standard errors (a test on one specimen each passed or failed with the round-off).
+  // With mu_r = 0 the contact friction carries the bed alone. Measured (2026-12-22, seeds 2024, 2, 3):
+  // mu_gg 0: 18.4, 21.3, 21.1 deg; 0.5: 24.2, 33.7, 33.6 deg; paired rises 5.8, 12.4, 12.5 (mean 10.2,
+  // standard error 2.2). Asserted: the mean rise over the three specimens above 3 deg (3.3 standard
+  // errors below the measured rise, and a growth that one specimen's 2-4 deg scatter cannot make by
+  // itself); both means above the frictionless spheres' tau / sigma 0.1 (Peyneau & Roux 2008, Phys.
+  // Rev. E 78, 011307) and below 0.8 (38.7 deg: sheared sphere packings with sliding and rolling
+  // friction, Estrada et al. 2011, Phys. Rev. E 84, 011306).
+  const char* seeds[] = {"2024", "2", "3"};
+  double a = 0, b = 0;
+  for (const char* sd : seeds) {
+    const std::string seed = std::string("seed=") + sd;
+    const RunResult low = run_short({"pairs.0.friction=0", "pairs.0.rolling_friction=0", seed},
+                                    std::string("rough_mu_0_s") + sd, nullptr, kRough);
+    const RunResult high = run_short({"pairs.0.friction=0.5", "pairs.0.rolling_friction=0", seed},
+                                     std::string("rough_mu_05_s") + sd, nullptr, kRough);
+    REQUIRE(low.status == RunStatus::completed);
+    REQUIRE(high.status == RunStatus::completed);
+    const double x = low.summary.metrics.at("phi_sf_deg"), y = high.summary.metrics.at("phi_sf_deg");
+    UNSCOPED_INFO("seed " << sd << ": phi_sf " << x << " deg at mu_gg 0, " << y << " deg at mu_gg 0.5");
+    a += x / 3;
+    b += y / 3;
+  }
+  INFO("mean phi_sf " << a << " deg at mu_gg 0, " << b << " deg at mu_gg 0.5");
   CHECK(b - a > 3);
-  // Levelled off by 0.9: below the angle of the contacts' own friction, atan 0.9 = 42 deg
-  CHECK(b < 42);
+  const double deg = 180 / M_PI;
+  CHECK(a > std::atan(0.1) * deg);
+  CHECK(b < std::atan(0.8) * deg);
 }

@@ -89,26 +89,35 @@ TEST_CASE("short wall friction: phi_w grows with mu_gs, at the Coulomb limit on 
   // contact slides along the plate's turn and carries mu_gs times its normal force: tau_w / sigma_w =
   // mu_gs times the contacts' load-weighted mean radius over the uniform-stress radius
   // 2 (ro^3 - ri^3) / (3 (ro^2 - ri^2)) = 40.8 mm. Contact centres lie within ri + r_min .. ro - r_min
-  // (31.6..48.4 mm at x16), so that ratio is 1 to within a few percent; 5 % also covers the window means
-  // (tau = mean(tau/sigma) x mean(sigma)).
+  // (31.6..48.4 mm at x16), so that ratio is 1 to within a few percent (3 %). One specimen's ratio
+  // scatters by more than that: measured over 8 runs (seeds 2024, 2, 3 and this test's rounded angle,
+  // on two binaries with round-off-different trajectories) 0.952-1.054, mean 0.987, sd 0.040, so the
+  // measurement is the mean of three specimens (seeds 2024 = the case's, 2, 3; sd of the mean 0.023),
+  // and the tolerance is the 3 % and three times that sd in quadrature, 0.076, rounded up to 0.08.
   const double mu_low = 0.2, mu_case = std::tan(26 / kDeg);
-  const RunResult low = run_short({mu_gs(mu_low)}, "low");
+  double tan_low = 0, phi_low = 0;
+  for (const char* seed : {"2024", "2", "3"}) {
+    const RunResult low = run_short({mu_gs(mu_low), std::string("seed=") + seed}, std::string("low_s") + seed);
+    REQUIRE(low.status == RunStatus::completed);
+    REQUIRE(low.summary.metrics.count("phi_w_deg"));
+    CHECK(low.summary.metrics.count("wall_point2_phi_x_deg"));  // two points, each with its own angle
+    INFO("seed " << seed << ": phi_w " << low.summary.metrics.at("phi_w_deg") << " deg at mu_gs 0.2");
+    phi_low += low.summary.metrics.at("phi_w_deg") / 3;
+    tan_low += std::tan(low.summary.metrics.at("phi_w_deg") / kDeg) / 3;
+  }
   const RunResult mid = run_short({}, "case");
-  REQUIRE(low.status == RunStatus::completed);
   REQUIRE(mid.status == RunStatus::completed);
-  const auto &ml = low.summary.metrics, &mm = mid.summary.metrics;
-  REQUIRE(ml.count("phi_w_deg"));
+  const auto& mm = mid.summary.metrics;
   REQUIRE(mm.count("phi_w_deg"));
-  INFO("phi_w " << ml.at("phi_w_deg") << " deg at mu_gs 0.2, " << mm.at("phi_w_deg") << " deg at mu_gs 0.488");
-  CHECK(ml.count("wall_point2_phi_x_deg"));  // two points, each with its own angle
-  const double r_low = std::tan(ml.at("phi_w_deg") / kDeg) / mu_low;
-  CHECK(r_low > 0.95);
-  CHECK(r_low < 1.05);
+  INFO("phi_w " << phi_low << " deg at mu_gs 0.2 (mean of 3), " << mm.at("phi_w_deg") << " deg at mu_gs 0.488");
+  const double r_low = tan_low / mu_low;
+  CHECK(r_low > 0.92);
+  CHECK(r_low < 1.08);
   // At the case's 0.488 (26 deg, near mu_gg) not every plate contact slides (granules roll on the plate
   // against their rolling resistance, or the layer over it shears): at most the Coulomb limit, and well
   // above the smoother plate's angle (by more than 5 deg over 11.3)
   CHECK(std::tan(mm.at("phi_w_deg") / kDeg) < 1.05 * mu_case);
-  CHECK(mm.at("phi_w_deg") > ml.at("phi_w_deg") + 5);
+  CHECK(mm.at("phi_w_deg") > phi_low + 5);
 }
 
 TEST_CASE("short wall friction: on a plate rougher than the bed phi_w stays below the bed's internal angle",

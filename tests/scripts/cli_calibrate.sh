@@ -1,11 +1,14 @@
 #!/bin/bash
 # `tiledem calibrate` end to end on a dataset that tiledem made itself: the small servo compression
-# case tests/inputs/small_press.yaml run at a known stiffness k* = 2000 N/m gives its modulus E*; a
-# dataset measuring E* (uncertainty 2 % of E*) is calibrated over k in log[1000, 8000] with a budget of
-# 5 design points (3 in the Latin hypercube, 2 near the first fit). The fitted k must be k* within
-# 2 sd, the sd between 4 and 15 % of k* (argued below), calibration.json and report.md must say how many
-# simulations it spent, and a second invocation must redo none of them (resumable). Bad input
-# (an unknown metric, a bad range) is refused with exit 2 before anything runs.
+# case tests/inputs/small_press.yaml run at a known stiffness k* = 2000 N/m gives its modulus E*,
+# measured as the mean of three specimens (seeds 11-13, as the paper's modulus is a mean of three
+# tests); the dataset states that mean's scatter as its uncertainty. It is calibrated over k in
+# log[1000, 8000] with a budget of 5 design points (3 in the Latin hypercube, 2 near the first fit),
+# every point run on three other specimens (--seeds 1,2,3), so that no specimen is shared with the
+# truth. The fitted k must be k* within 3 sd, the sd between 4 and 20 % of k* (argued below),
+# calibration.json and report.md must say how many simulations it spent, and a second invocation must
+# redo none of them (resumable). Bad input (an unknown metric, a bad range) is refused with exit 2
+# before anything runs.
 # Usage: cli_calibrate.sh PATH/TO/tiledem REPO_ROOT
 set -euo pipefail
 tiledem=$(realpath "$1")
@@ -16,17 +19,23 @@ cd "$tmp"
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 cp "$repo/tests/inputs/small_press.yaml" press.yaml
-"$tiledem" run press.yaml --set 'pairs.*.kn_N_m=2000' --out truth --threads 1 --no-plots > truth.log 2>&1 ||
-  { cat truth.log; fail "the run at k* failed"; }
-E=$(python3 -c 'import json,sys; print(repr(json.load(open("truth/summary.json"))["metrics"]["compression_E_Pa"]))')
-echo "E(k* = 2000 N/m) = $E Pa"
+for sd in 11 12 13; do
+  "$tiledem" run press.yaml --set 'pairs.*.kn_N_m=2000' --set seed=$sd --out truth_s$sd --threads 1 --no-plots \
+    > truth_s$sd.log 2>&1 || { cat truth_s$sd.log; fail "the run at k* (seed $sd) failed"; }
+done
+# The measurement: the mean of the three specimens. Its uncertainty: the scatter of a three-specimen
+# mean, 5.6 % of E (one specimen's sd 9.7 % over seeds 11-16 at k*: 0.973, 1.114, 1.065, 0.852, 0.943,
+# 1.067 MPa; / sqrt(3))
+E=$(python3 -c 'import json
+print(repr(sum(json.load(open("truth_s%d/summary.json" % s))["metrics"]["compression_E_Pa"] for s in (11, 12, 13)) / 3))')
+echo "E(k* = 2000 N/m) = $E Pa (mean of seeds 11-13)"
 
 mkdir ds
 cat > ds/dataset.yaml <<EOF
-source: made by tiledem run tests/inputs/small_press.yaml at pairs.*.kn_N_m = 2000 (tests/scripts/cli_calibrate.sh)
+source: made by tiledem run tests/inputs/small_press.yaml at pairs.*.kn_N_m = 2000, mean of seeds 11-13 (tests/scripts/cli_calibrate.sh)
 case: ../press.yaml
 observables:
-  - {metric: compression_E_Pa, value: $E, uncertainty: $(python3 -c "print(0.02 * $E)"), unit: Pa}
+  - {metric: compression_E_Pa, value: $E, uncertainty: $(python3 -c "print(0.056 * $E)"), unit: Pa}
 EOF
 
 # Bad input: nothing runs
@@ -42,21 +51,23 @@ set +e
 set -e
 [ "$rc" = 2 ] && grep -q "lower bound must be below" bad.log || { cat bad.log; fail "a reversed range not refused"; }
 
-"$tiledem" calibrate ds --params 'pairs.*.kn_N_m=log[1000,8000]' --budget 5 --jobs 2 --no-plots --out cal > cal.log 2>&1 ||
+"$tiledem" calibrate ds --params 'pairs.*.kn_N_m=log[1000,8000]' --budget 5 --seeds 1,2,3 --jobs 2 --no-plots --out cal > cal.log 2>&1 ||
   { cat cal.log; fail "the calibration failed"; }
 cat cal.log
 [ -f cal/report.md ] || fail "no report.md"
 grep -q "## Fitted parameters" cal/report.md || fail "report.md has no fitted parameters"
-# The tolerance: twice the fit's own standard deviation. The runs are not a smooth E(k): each k
-# presses the same packing but the cycles rearrange it differently, so E scatters by about 5 % between
-# nearby k (measured: 1.230 MPa at k = 2218, 1.163 MPa at 2261, 1.066 MPa at 2000 N/m); the surrogate's
-# noise takes what of that scatter its five runs show, and the fit's sd includes it. Measured: k = 1902
-# +- 163 N/m (sd 8 % of k*, 0.6 sd from k*); after the damping's step correction became a polynomial
-# (E* = 1.040 MPa), k = 1873 +- 71 N/m (sd 3.6 %, 1.8 sd): how much noise five runs reveal varies.
-# The lower bound on sd is what the measurement alone allows: 2 % of E through E ~ k^0.7, 2.9 % of k*,
-# less 15 % for the surrogate's slope; a fit that claimed less would be more certain than its data.
-# A calibration that ignored the data would give about the middle of the log range, 2828 N/m, far
-# outside 2 sd at any sd below the upper bound.
+# The tolerance: three times the fit's own standard deviation (a 0.3 % chance to fail on Gaussian
+# scatter). The runs are not a smooth E(k): each specimen rearranges differently, so E scatters by
+# about 10 % between specimens (above) and a point's three-specimen mean by 5.6 %; the surrogate's
+# noise takes what of that scatter the 15 runs show, and the fit's sd includes it. The lower bound on
+# sd is what the measurement alone allows: 5.6 % of E through E ~ k^0.7, 8 % of k*, less 15 % for the
+# surrogate's slope: 6.8 %; a fit that claimed less would be more certain than its data. The upper
+# bound: the measurement's 8 % and the model mean's 8 % in quadrature are 11 %, and the surrogate's
+# noise estimate from 15 runs may take it to 20 %. Measured on two binaries with round-off-different
+# trajectories (two neighbour rebuild criteria): k = 2322 +- 349 N/m (sd 17 %, 0.9 sd from k*) and
+# 2235 +- 295 N/m (15 %, 0.8 sd); about 1 min on 2 busy cores.
+# One specimen against one specimen gave 1670 +- 74 N/m (4.5 sd off) on one binary and passed on the
+# other: the 2 % stated uncertainty was far below the specimens' scatter.
 python3 - cal/calibration.json <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))
@@ -64,18 +75,18 @@ p = j["parameters"][0]
 k, sd = p["value"], p["sd"]
 print("fitted k = %.1f +- %.1f N/m (k* = 2000); simulations: %d" % (k, sd, j["simulations"]["runs"]))
 assert sd is not None and sd > 0, p
-assert abs(k - 2000) < 2 * sd, (k, sd)
-assert 0.025 * 2000 < sd < 0.15 * 2000, sd
-assert j["simulations"]["runs"] == 5 and j["simulations"]["completed"] == 5, j["simulations"]
+assert abs(k - 2000) < 3 * sd, (k, sd)
+assert 0.068 * 2000 < sd < 0.20 * 2000, sd
+assert j["simulations"]["runs"] == 15 and j["simulations"]["completed"] == 15, j["simulations"]  # 5 points x 3 seeds
 PY
 
 # Resumable: the same command again runs nothing and fits the same
-"$tiledem" calibrate ds --params 'pairs.*.kn_N_m=log[1000,8000]' --budget 5 --jobs 2 --no-plots --out cal > again.log 2>&1 ||
+"$tiledem" calibrate ds --params 'pairs.*.kn_N_m=log[1000,8000]' --budget 5 --seeds 1,2,3 --jobs 2 --no-plots --out cal > again.log 2>&1 ||
   { cat again.log; fail "the second invocation failed"; }
-grep -q "5 completed before" again.log || { cat again.log; fail "the second invocation did not reuse the runs"; }
+grep -q "15 completed before" again.log || { cat again.log; fail "the second invocation did not reuse the runs"; }
 python3 - cal/calibration.json <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))["simulations"]
-assert s["run_now"] == 0 and s["completed_before"] == 5, s
+assert s["run_now"] == 0 and s["completed_before"] == 15, s
 PY
 echo "cli_calibrate: ok"
