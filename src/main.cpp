@@ -307,7 +307,7 @@ out of the fit. Outputs: DIR/calibration.json, DIR/report.md, DIR/runs.csv, PNGs
       ->check(positive_number());
   loop_cmd->add_option("--try", lp.try_count,
                        "recalibrate up to this many of the best-ranked candidates that match (cosine >= 0.5) and "
-                       "keep the one with the lowest BIC (default 2; after/, after-NAME/)")
+                       "keep the one with the lowest BIC of those that lower BIC and the held-out chi^2 (default 2; after/, after-NAME/)")
       ->check(positive_number());
   loop_cmd->add_option("--max-effects", lp.max_effects,
                        "add at most this many effects, one per pass (default: no limit; the loop stops when the residual "

@@ -185,21 +185,34 @@ std::string incompatible_with_kept(const std::vector<std::string>& set,
 
 PassChoice choose_effect(const std::vector<TriedFit>& tried, double bic_now, double held_out_now, bool have_held_out) {
   PassChoice c;
-  for (std::size_t k = 0; k < tried.size(); ++k)
-    if (std::isfinite(tried[k].bic) && (c.chosen < 0 || tried[k].bic < tried[c.chosen].bic)) c.chosen = static_cast<int>(k);
-  if (c.chosen < 0) {
+  int best = -1, best_paying = -1;  // the lowest BIC of all, and of those that pay and improve the held-out data
+  for (std::size_t k = 0; k < tried.size(); ++k) {
+    const TriedFit& t = tried[k];
+    if (!std::isfinite(t.bic)) continue;
+    const int q = static_cast<int>(k);
+    if (best < 0 || t.bic < tried[best].bic) best = q;
+    const bool pays = t.bic < bic_now && (!have_held_out || t.held_out_chi2 < held_out_now);
+    if (pays && (best_paying < 0 || t.bic < tried[best_paying].bic)) best_paying = q;
+  }
+  if (best < 0) {
     c.why = tried.empty() ? "nothing recalibrated" : "no recalibrated candidate gave every channel at its fit";
     return c;
   }
-  const TriedFit& t = tried[c.chosen];
-  if (!(t.bic < bic_now)) c.why = fmtv("it does not pay for its parameters (BIC %.4g, not below %.4g)", t.bic, bic_now);
-  else if (have_held_out && !(t.held_out_chi2 < held_out_now))
-    c.why = fmtv("the held-out datasets do not improve (chi^2 %.4g, not below %.4g)", t.held_out_chi2, held_out_now);
-  else {
+  if (best_paying >= 0) {
+    const TriedFit& t = tried[best_paying];
+    c.chosen = best_paying;
     c.kept = true;
     c.why = fmtv("BIC %.4g -> %.4g", bic_now, t.bic) +
             (have_held_out ? fmtv(", held-out chi^2 %.4g -> %.4g", held_out_now, t.held_out_chi2) : std::string());
+    if (best_paying != best)  // a lower BIC that the held-out data refuse: a fit to the fitted sets only
+      c.why += fmtv(" (a lower BIC, %.4g, made the held-out chi^2 %.4g, not below %.4g)", tried[best].bic,
+                    tried[best].held_out_chi2, held_out_now);
+    return c;
   }
+  c.chosen = best;
+  const TriedFit& t = tried[best];
+  if (!(t.bic < bic_now)) c.why = fmtv("it does not pay for its parameters (BIC %.4g, not below %.4g)", t.bic, bic_now);
+  else c.why = fmtv("the held-out datasets do not improve (chi^2 %.4g, not below %.4g)", t.held_out_chi2, held_out_now);
   return c;
 }
 
@@ -788,7 +801,8 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
           log << fmtv("  %-16s cosine %+.3f strength %.3g explains %.0f %%", cands[rk.cand].name.c_str(), rk.m.cosine,
                       rk.m.strength, 100 * rk.m.explained)
               << (rk.status == "completed" ? "" : " (" + rk.status + ")") << "\n";
-        // Recalibrate the best-ranked that match (up to --try, cosine >= 0.5), the one with the lowest BIC judged
+        // Recalibrate the best-ranked that match (up to --try, cosine >= 0.5); kept: the lowest BIC of those
+        // that pay and improve the held-out data (choose_effect)
         for (std::size_t q = 0; q < P.ranking.size() && static_cast<int>(P.tried.size()) < ntry; ++q) {
           if (P.ranking[q].status != "completed" || !(P.ranking[q].m.cosine >= 0.5)) break;  // sorted: the rest match less
           const Candidate& best = cands[P.ranking[q].cand];
@@ -857,7 +871,9 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       }
       if (P.structured) P.ranking.insert(P.ranking.end(), skipped.begin(), skipped.end());  // not traced: why
       const std::string of =
-          P.tried.size() > 1 ? fmtv(" (the lowest BIC of the %zu recalibrated)", P.tried.size()) : std::string();
+          P.tried.size() > 1 ? fmtv(" (the lowest BIC of the %zu recalibrated%s)", P.tried.size(),
+                                    P.choice.kept ? " that pay and improve the held-out data" : "")
+                             : std::string();
       const std::string chosen_name = P.choice.chosen >= 0 ? cands[P.tried[P.choice.chosen].cand].name : std::string();
       switch (end) {
         case PassEnd::random: P.conclusion = "the residual is random within the uncertainty: nothing is missing, nothing added"; break;

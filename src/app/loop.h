@@ -51,7 +51,7 @@ struct LoopOptions : JobSettings {
   int budget = 0, budget_after = 0;    // design points of the two calibrations (0: tiledem calibrate's default)
   std::vector<std::string> seeds;      // case `seed` values: every run (both calibrations', the residual's, the
                                        // trace's) at each, averaged (empty: the cases' own seed, one run)
-  int try_count = 2;                   // recalibrate up to this many best-ranked matching candidates; keep the lowest BIC
+  int try_count = 2;                   // recalibrate up to this many best-ranked matching candidates (choose_effect)
   int max_effects = 0;                 // effects added at most, one per pass (0: no limit; the loop stops by itself
                                        // when the residual is random, nothing matches, nothing pays or no candidate is left)
   bool plots = true;
@@ -70,9 +70,13 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log);
 std::string incompatible_with_kept(const std::vector<std::string>& set,
                                    const std::vector<std::pair<std::string, std::vector<std::string>>>& kept);
 
-// The choice among the candidates recalibrated in one pass: the lowest BIC among those with a finite
-// one (`chosen`, -1 when none), kept only if its BIC is below the current model's (bic_now) and, with
-// held-out data, its held-out chi^2 below the current model's (held_out_now).
+// The choice among the candidates recalibrated in one pass. A candidate pays when its BIC is below the
+// current model's (bic_now) and, with held-out data, its held-out chi^2 below the current model's
+// (held_out_now). Kept: the lowest BIC of those that pay (`chosen`). When none pays, `chosen` is the
+// lowest BIC of all with a finite one (-1 when none), not kept, and `why` says what it lacked. (A lower
+// BIC that the held-out data refuse is a fit to the fitted sets alone: measured on two effects hidden
+// in the small press, the bridges' fit had BIC 26.6 and held-out chi^2 3071 against 896 before, the
+// hysteretic contact's 57.8 and 15.7; the lowest-BIC-only rule kept neither.)
 struct TriedFit {
   double bic = 0, held_out_chi2 = 0;
 };

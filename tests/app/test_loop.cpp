@@ -169,7 +169,7 @@ TEST_CASE("loop passes: a candidate in a slot a kept effect holds is incompatibl
   CHECK(incompatible_with_kept({"~stages.*.kn_N_m"}, {{"hertz", {"contact.normal=hertz", "~stages.*.kn_N_m"}}}).empty());
 }
 
-TEST_CASE("loop passes: the lowest BIC is judged, kept only when BIC and the held-out chi^2 fall", "[loop]") {
+TEST_CASE("loop passes: kept is the lowest BIC of the candidates whose BIC and held-out chi^2 both fall", "[loop]") {
   // The recalibrated candidates of docs/loop.md's hidden set (BIC after: hysteretic 14.2, hertz 35.3,
   // capillary 74.6; before 115.0 held out, BIC 89.6): the lowest BIC is judged, not the first ranked
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -177,10 +177,19 @@ TEST_CASE("loop passes: the lowest BIC is judged, kept only when BIC and the hel
   CHECK(c.chosen == 1);
   CHECK(c.kept);
   // Its held-out chi^2 not below the model's: not kept, though its BIC falls
-  c = choose_effect({{35.3, 51.3}, {14.2, 136.0}}, 89.6, 115.0, true);
+  c = choose_effect({{35.3, 136.0}, {14.2, 136.0}}, 89.6, 115.0, true);
   CHECK(c.chosen == 1);
   CHECK(!c.kept);
   CHECK(c.why.find("held-out") != std::string::npos);
+  // ... and then the lowest BIC of those that pay is kept (tools/loop/press_two_effects.sh, pass 1:
+  // capillary BIC 26.6 with held-out chi^2 3071, hysteretic 57.8 and 15.7, the model before 896)
+  c = choose_effect({{26.6, 3071.0}, {57.8, 15.7}}, 80.0, 896.0, true);
+  CHECK(c.chosen == 1);
+  CHECK(c.kept);
+  CHECK(c.why.find("a lower BIC, 26.6") != std::string::npos);
+  c = choose_effect({{35.3, 51.3}, {14.2, 136.0}, {20.0, 90.0}}, 89.6, 115.0, true);
+  CHECK(c.chosen == 2);  // 35.3 pays too, but 20.0 is the lower
+  CHECK(c.kept);
   // ... unless there are no held-out data
   CHECK(choose_effect({{14.2, 136.0}}, 89.6, 0.0, false).kept);
   // BIC not below the model's: it does not pay for its parameter

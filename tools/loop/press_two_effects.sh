@@ -20,7 +20,10 @@
 # lowering BIC and the held-out chi^2. Not in the suite: measured (docs/loop.md) it does not pass yet:
 # one level fitted (PRESS_TWO_ONE_LEVEL=1 CLI_LOOP_TRY=2): the hysteretic contact kept, then the residual
 # random (120 runs, 6.4 CPU minutes); two levels (--try 1): capillary, then Hertz kept (the hysteretic
-# contact then skipped), stopped at 29 CPU minutes in pass 3. CLI_LOOP_TRY=2 on two levels: not run.
+# contact then skipped), stopped at 29 CPU minutes in pass 3. CLI_LOOP_TRY=2 on two levels (2026-12-25):
+# the hysteretic contact kept in pass 1 (BIC 78.0 -> 57.8, held-out chi^2 896 -> 15.7; the bridges' fit
+# had the lower BIC but a held-out chi^2 of 3071), then in pass 2 no candidate matched (capillary cosine
+# 0.07): one effect of two, 249 simulations, about 16 CPU minutes.
 # Usage: tools/loop/press_two_effects.sh build/src/tiledem .   (CLI_LOOP_KEEP=DIR: keep the folder)
 source "$(dirname "$0")/../../tests/scripts/lib/loop_setup.sh" || { echo "FAIL: cannot read the loop scripts' setup (run this script from its place in the repository)" >&2; exit 2; }
 
