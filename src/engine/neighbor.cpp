@@ -170,9 +170,9 @@ void NeighbourList::find_pairs(const Particles& p, double extra, std::vector<std
   // each pair of cells is searched once: the granule's own cell (partners j > i) and the 13 cells of
   // the half stencil (offsets after (0, 0, 0) in lexicographic order); coarser levels are searched over
   // all 27 cells (a pair of two levels is found from the finer one only). The pairs found are the same
-  // as with the full stencil on every level, so the list is the same.
-  static const int half[13][3] = {{0, 0, 1},  {0, 1, -1}, {0, 1, 0},  {0, 1, 1},  {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
-                                  {1, 0, -1}, {1, 0, 0},  {1, 0, 1},  {1, 1, -1}, {1, 1, 0},   {1, 1, 1}};
+  // as with the full stencil on every level, so the list is the same. A stencil row along z is one
+  // range of the cell-ordered arrays and is scanned as one loop: with 2-3 granules per cell, a loop per
+  // cell spent as much on its bounds as on the distances (pour bench: the scan 0.23 -> 0.10 s of 3000 steps).
   int nt = omp_get_max_threads();
   std::vector<std::vector<std::uint64_t>> found(nt);
 #pragma omp parallel if (n >= 1024)
@@ -182,11 +182,11 @@ void NeighbourList::find_pairs(const Particles& p, double extra, std::vector<std
     for (std::int64_t i = 0; i < (std::int64_t)n; ++i) {
       const Vec3 xi = p.x[i];
       const double ri = p.radius[i];
-      auto scan = [&](int l, std::size_t cell, bool after_i) {
-        const std::int32_t k1 = start[l][cell + 1];
+      // Test the level-l granules k0 .. k1-1 (cell order); after_i: only partners j > i
+      auto scan = [&](int l, std::int32_t k0, std::int32_t k1, bool after_i) {
         const PosR* q = pr[l].data();
         const std::int32_t* it = items[l].data();
-        for (std::int32_t k = start[l][cell]; k < k1; ++k) {
+        for (std::int32_t k = k0; k < k1; ++k) {
           if (after_i && it[k] <= i) continue;
           const double dx = xi.x - q[k].x, dy = xi.y - q[k].y, dz = xi.z - q[k].z;
           const double cut = ri + q[k].r + extra;
@@ -197,23 +197,30 @@ void NeighbourList::find_pairs(const Particles& p, double extra, std::vector<std
           }
         }
       };
+      // Cells (cx, cy, cz0 .. cz1) are consecutive in a level's cell order, so a row of the stencil is
+      // one range of granules: scanned as one (fewer, longer loops than one per cell)
+      auto row = [&](int l, const Grid& g, int cx, int cy, int cz0, int cz1) {
+        cz0 = std::max(cz0, 0), cz1 = std::min(cz1, g.n[2] - 1);
+        if (cx < 0 || cx >= g.n[0] || cy < 0 || cy >= g.n[1] || cz0 > cz1) return;
+        const std::size_t c0 = ((std::size_t)cx * g.n[1] + cy) * g.n[2];
+        scan(l, start[l][c0 + cz0], start[l][c0 + cz1 + 1], false);
+      };
       for (int l = level[i]; l < nlev; ++l) {
         if (lev_count[l] == 0) continue;
         const Grid& g = grid[l];
-        int c[3] = {g.coord(xi, 0), g.coord(xi, 1), g.coord(xi, 2)};
+        const int c[3] = {g.coord(xi, 0), g.coord(xi, 1), g.coord(xi, 2)};
         if (l == level[i]) {
-          scan(l, ((std::size_t)c[0] * g.n[1] + c[1]) * g.n[2] + c[2], true);
-          for (const auto& o : half) {
-            const int cx = c[0] + o[0], cy = c[1] + o[1], cz = c[2] + o[2];
-            if (cx >= g.n[0] || cy < 0 || cy >= g.n[1] || cz < 0 || cz >= g.n[2]) continue;
-            scan(l, ((std::size_t)cx * g.n[1] + cy) * g.n[2] + cz, false);
-          }
+          // The half stencil: the own cell (j > i), then (0, 0, 1), the row (0, 1, -1..1) and the
+          // rows (1, -1..1, -1..1): the 13 cells after (0, 0, 0) in lexicographic order
+          const std::size_t own = ((std::size_t)c[0] * g.n[1] + c[1]) * g.n[2] + c[2];
+          scan(l, start[l][own], start[l][own + 1], true);
+          row(l, g, c[0], c[1], c[2] + 1, c[2] + 1);
+          row(l, g, c[0], c[1] + 1, c[2] - 1, c[2] + 1);
+          for (int dy = -1; dy <= 1; ++dy) row(l, g, c[0] + 1, c[1] + dy, c[2] - 1, c[2] + 1);
           continue;
         }
-        for (int cx = std::max(0, c[0] - 1); cx <= std::min(g.n[0] - 1, c[0] + 1); ++cx)
-          for (int cy = std::max(0, c[1] - 1); cy <= std::min(g.n[1] - 1, c[1] + 1); ++cy)
-            for (int cz = std::max(0, c[2] - 1); cz <= std::min(g.n[2] - 1, c[2] + 1); ++cz)
-              scan(l, ((std::size_t)cx * g.n[1] + cy) * g.n[2] + cz, false);
+        for (int dx = -1; dx <= 1; ++dx)
+          for (int dy = -1; dy <= 1; ++dy) row(l, g, c[0] + dx, c[1] + dy, c[2] - 1, c[2] + 1);
       }
     }
   }
