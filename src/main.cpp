@@ -293,6 +293,7 @@ out of the fit. Outputs: DIR/calibration.json, DIR/report.md, DIR/runs.csv, PNGs
   CLI::App* loop_cmd = app.add_subcommand(
       "loop", "calibrate, find the residual's structure, trace it to a missing effect, add it, report (docs/loop.md)");
   LoopOptions lp;
+  bool loop_no_refit = false;
   loop_cmd->add_option("datasets", lp.datasets, "dataset folders to fit (docs/datasets.md)")->required();
   loop_cmd->add_option("--held-out", lp.held_out, "dataset folders not fitted, judged before and after (repeatable)")
       ->allow_extra_args(false);
@@ -309,6 +310,9 @@ out of the fit. Outputs: DIR/calibration.json, DIR/report.md, DIR/runs.csv, PNGs
                        "recalibrate up to this many of the best-ranked candidates that match (cosine >= 0.5) and "
                        "keep the one with the lowest BIC of those that lower BIC and the held-out chi^2 (default 2; after/, after-NAME/)")
       ->check(positive_number());
+  loop_cmd->add_flag("--no-refit-search", loop_no_refit,
+                     "when no candidate's signature matches (cosine < 0.5), stop; by default the --try best-ranked "
+                     "are recalibrated anyway and judged as any other (a refit search)");
   loop_cmd->add_option("--max-effects", lp.max_effects,
                        "add at most this many effects, one per pass (default: no limit; the loop stops when the residual "
                        "is random, nothing matches, nothing pays or no compatible candidate is left)")
@@ -500,6 +504,7 @@ stiffness_sweep.csv, E_k.png, Z_k.png, stiffness_sweep.json in --out (docs/compr
     }
     if (*loop_cmd) {
       lp.plots = !loop_no_plots;
+      lp.refit_unmatched = !loop_no_refit;
       return run_loop_command(lp, std::cout);
     }
     if (*fit_cmd) {

@@ -216,6 +216,18 @@ PassChoice choose_effect(const std::vector<TriedFit>& tried, double bic_now, dou
   return c;
 }
 
+RecalibrationPlan plan_recalibrations(const std::vector<double>& cosines, int n_try, bool refit_unmatched) {
+  RecalibrationPlan p;
+  const int cap = std::max(1, n_try);
+  for (std::size_t q = 0; q < cosines.size() && static_cast<int>(p.which.size()) < cap; ++q)
+    if (cosines[q] >= 0.5) p.which.push_back(static_cast<int>(q));
+  if (!p.which.empty() || !refit_unmatched) return p;
+  for (std::size_t q = 0; q < cosines.size() && static_cast<int>(p.which.size()) < cap; ++q)
+    if (std::isfinite(cosines[q])) p.which.push_back(static_cast<int>(q));
+  p.refit_search = !p.which.empty();
+  return p;
+}
+
 NextPass next_pass(PassEnd end, int effects_kept, int max_effects, int candidates_left) {
   switch (end) {
     case PassEnd::random: return {false, "the residual is random within the uncertainty: nothing is missing"};
@@ -704,6 +716,7 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       std::vector<Ranked> ranking;               // traced (sorted), then the skipped ones
       std::vector<Tried> tried;
       PassChoice choice;
+      bool refit_search = false;  // none matched: the best-ranked recalibrated anyway (plan_recalibrations)
       std::string conclusion;
       int sims = 0;
     };
@@ -801,10 +814,17 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
           log << fmtv("  %-16s cosine %+.3f strength %.3g explains %.0f %%", cands[rk.cand].name.c_str(), rk.m.cosine,
                       rk.m.strength, 100 * rk.m.explained)
               << (rk.status == "completed" ? "" : " (" + rk.status + ")") << "\n";
-        // Recalibrate the best-ranked that match (up to --try, cosine >= 0.5); kept: the lowest BIC of those
-        // that pay and improve the held-out data (choose_effect)
-        for (std::size_t q = 0; q < P.ranking.size() && static_cast<int>(P.tried.size()) < ntry; ++q) {
-          if (P.ranking[q].status != "completed" || !(P.ranking[q].m.cosine >= 0.5)) break;  // sorted: the rest match less
+        // Recalibrate the best-ranked that match (up to --try, cosine >= 0.5; none matching: the --try
+        // best-ranked, a refit search); kept: the lowest BIC of those that pay and improve the held-out
+        // data (choose_effect)
+        std::vector<double> cosines;
+        for (const Ranked& rk : P.ranking) cosines.push_back(rk.status == "completed" ? rk.m.cosine : kNaN);
+        const RecalibrationPlan plan = plan_recalibrations(cosines, ntry, opt.refit_unmatched);
+        P.refit_search = plan.refit_search;
+        if (plan.refit_search)
+          log << "== loop pass " << k << ": no candidate matches the residual (best cosine " << fmtv("%+.3f", cosines[0])
+              << " < 0.5): a refit search, the " << plan.which.size() << " best-ranked recalibrated (--try)\n";
+        for (const int q : plan.which) {
           const Candidate& best = cands[P.ranking[q].cand];
           Tried t;
           t.cand = P.ranking[q].cand;
@@ -874,6 +894,7 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
           P.tried.size() > 1 ? fmtv(" (the lowest BIC of the %zu recalibrated%s)", P.tried.size(),
                                     P.choice.kept ? " that pay and improve the held-out data" : "")
                              : std::string();
+      const std::string search = P.refit_search ? " by a refit search (no candidate's signature matches the residual)" : "";
       const std::string chosen_name = P.choice.chosen >= 0 ? cands[P.tried[P.choice.chosen].cand].name : std::string();
       switch (end) {
         case PassEnd::random: P.conclusion = "the residual is random within the uncertainty: nothing is missing, nothing added"; break;
@@ -883,9 +904,9 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
           break;
         case PassEnd::not_kept:
           P.conclusion = chosen_name.empty() ? "nothing added: " + P.choice.why
-                                             : "`" + chosen_name + "` tried" + of + " and not kept: " + P.choice.why;
+                                             : "`" + chosen_name + "` tried" + search + of + " and not kept: " + P.choice.why;
           break;
-        case PassEnd::kept: P.conclusion = "`" + chosen_name + "` added" + of + ": " + P.choice.why; break;
+        case PassEnd::kept: P.conclusion = "`" + chosen_name + "` added" + search + of + ": " + P.choice.why; break;
       }
       log << "loop pass " << k << ": " << P.conclusion << "\n";
       int left = 0;
@@ -1008,6 +1029,7 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       q["residual"] = structures_json(P.from.st);
       q["ranking"] = ranking_json(P.ranking);
       q["recalibrated"] = tried_json(P.tried);
+      q["refit_search"] = P.refit_search;
       const bool kp = P.choice.kept;
       q["added"] = kp ? ordered_json(cands[P.tried[P.choice.chosen].cand].name) : ordered_json(nullptr);
       q["conclusion"] = P.conclusion;
@@ -1141,6 +1163,7 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     for (const std::string& sd : opt.seeds) seed_list += (seed_list.empty() ? "" : ",") + sd;
     if (!opt.seeds.empty()) md += " --seeds " + seed_list;
     if (opt.max_effects > 0) md += fmtv(" --max-effects %d", opt.max_effects);
+    if (!opt.refit_unmatched) md += " --no-refit-search";
     md += "\n\n**Conclusion:** " + conclusion + fmtv(". Simulations: %d.\n", sims);
     if (!opt.seeds.empty())
       md += fmtv("\nEvery model value is the mean of %zu runs (case seeds ", opt.seeds.size()) + seed_list +
@@ -1235,6 +1258,9 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
                 " | " + c.source + " |\n";
         }
       }
+      if (P.refit_search)
+        md += fmtv("\nNo candidate's signature matches the residual (cosine < 0.5): a refit search recalibrated the %zu "
+                   "best-ranked (--try) and judged them as any other.\n", P.tried.size());
       if (!P.tried.empty() || P.structured) {
         md += "\n| model | p | χ² (fitted) | AIC | BIC | χ² held out |";
         for (std::size_t i = 0; i < ds.size(); ++i) md += " χ² " + ds[i].name + " |";

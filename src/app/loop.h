@@ -52,6 +52,7 @@ struct LoopOptions : JobSettings {
   std::vector<std::string> seeds;      // case `seed` values: every run (both calibrations', the residual's, the
                                        // trace's) at each, averaged (empty: the cases' own seed, one run)
   int try_count = 2;                   // recalibrate up to this many best-ranked matching candidates (choose_effect)
+  bool refit_unmatched = true;         // when none matches: recalibrate the try_count best-ranked anyway (plan_recalibrations)
   int max_effects = 0;                 // effects added at most, one per pass (0: no limit; the loop stops by itself
                                        // when the residual is random, nothing matches, nothing pays or no candidate is left)
   bool plots = true;
@@ -86,6 +87,19 @@ struct PassChoice {
   std::string why;  // for the report: what decided
 };
 PassChoice choose_effect(const std::vector<TriedFit>& tried, double bic_now, double held_out_now, bool have_held_out);
+
+// Which of a pass's traced candidates are recalibrated. cosines: theirs in rank order (best first; NaN
+// where the trace run did not complete). Those that match (cosine >= 0.5), up to n_try. When none
+// matches and refit_unmatched, a refit search: the n_try best-ranked completed ones whatever their
+// cosine. (The cosine is a linear match at the current fit; when that fit has absorbed part of an
+// effect, a parameter at its bound or a kept effect standing in for it, the signature misses it:
+// measured on two effects hidden in the small press, after the hysteretic contact was kept the
+// bridges' cosine was 0.074.) `which`: indices into cosines, in rank order.
+struct RecalibrationPlan {
+  std::vector<int> which;
+  bool refit_search = false;  // none matched: recalibrated on rank alone
+};
+RecalibrationPlan plan_recalibrations(const std::vector<double>& cosines, int n_try, bool refit_unmatched);
 
 // How a pass ended, and whether the loop goes on to another: only after an effect was kept, while
 // fewer than max_effects (0: no limit) are kept and a compatible, untried candidate is left.

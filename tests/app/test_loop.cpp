@@ -202,6 +202,27 @@ TEST_CASE("loop passes: kept is the lowest BIC of the candidates whose BIC and h
   CHECK(!choose_effect({}, 89.6, 115.0, true).kept);
 }
 
+TEST_CASE("loop recalibrations: the matching ones up to --try; none matching, a refit search of the best-ranked", "[loop]") {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  using V = std::vector<int>;
+  // Cosines in rank order (the pass's first trace on the hidden set: hysteretic 0.927, hertz 0.909, ...)
+  RecalibrationPlan p = plan_recalibrations({0.927, 0.909, 0.51, 0.3}, 2, true);
+  CHECK(p.which == V{0, 1});  // --try 2: the two best that match
+  CHECK(!p.refit_search);
+  CHECK(plan_recalibrations({0.927, 0.3, 0.1}, 3, true).which == V{0});  // only what matches, even below --try
+  // The measured second pass on two effects hidden in the small press: rolling 0.300, capillary 0.074,
+  // SJKR -0.232. Nothing matches: the two best-ranked are recalibrated (the bridges, second, among them)
+  p = plan_recalibrations({0.300, 0.074, -0.232}, 2, true);
+  CHECK(p.which == V{0, 1});
+  CHECK(p.refit_search);
+  // A candidate whose trace run failed (NaN) is never recalibrated; --no-refit-search: nothing
+  p = plan_recalibrations({0.2, nan, -0.1}, 2, true);
+  CHECK(p.which == V{0, 2});
+  CHECK(plan_recalibrations({0.300, 0.074}, 2, false).which.empty());
+  CHECK(!plan_recalibrations({nan}, 2, true).refit_search);
+  CHECK(plan_recalibrations({0.6, 0.55}, 0, true).which == V{0});  // at least one
+}
+
 TEST_CASE("loop passes: the loop goes on only after a kept effect, below the limit, with a candidate left", "[loop]") {
   CHECK(!next_pass(PassEnd::random, 0, 0, 5).go_on);
   CHECK(!next_pass(PassEnd::no_match, 1, 0, 3).go_on);
