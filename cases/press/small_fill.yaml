@@ -120,7 +120,9 @@ observers:
     hi_m: [0.022, 0.002, 0.035]
 
 neighbour:
-  skin_m: 0.0003                   # a flowing bed: a skin of 0.3 mm (0.4 r_min) rebuilds the lists less often
+  skin_m: 0.0005                   # m; a flowing bed: 0.5 mm (0.6 r_min) costs the least CPU per run (one
+                                   # thread, 2026-12-25: 0.3 mm 18.6-18.9 s, 0.5 17.8, 0.6 18.0-18.1, 0.8
+                                   # 19.3-19.6; the lists 21 %, 15 %, 14 %, 12 % of the loop; docs/press.md)
 
 output:
   dir: out/small_fill

@@ -22,14 +22,16 @@ const std::string kCase = std::string(TILEDEM_SOURCE_DIR) + "/cases/press/small_
 const std::string kReference = std::string(TILEDEM_SOURCE_DIR) + "/tests/data/press/small_fill_map.csv";
 
 // The tolerances, from the noise floor measured on the case as committed (0.35 m/s, 0.01 s dwell; maps
-// of 30 x 20 cells of 1 mm, smoothing 2 mm; docs/press.md has the commands; remeasured 2026-12-22 with
-// the damping's step correction and the history carry, which moved the fill by +1 %):
-//   seeds 11, 12, 13: mean areal density 6.1713, 6.1588, 6.0752 kg/m^2 (std 0.85 %, largest pair 1.58 %);
-//   rel_l2 between them 0.031-0.035;
-//   shoe 20 % faster (0.42 m/s), seeds 11, 12, 13: 5.7635, 5.7744, 5.6829 kg/m^2, -5.0 % to -7.9 % from
-//   each seed of the reference speed; rel_l2 0.066-0.100.
-// A tolerance of 2 % on the mean lies above the largest seed-to-seed difference (1.58 %) and below the
-// smallest speed effect (4.95 %); 0.05 on rel_l2 sits between 0.035 and 0.066.
+// of 30 x 20 cells of 1 mm, smoothing 2 mm; docs/press.md has the commands; remeasured 2026-12-25 with
+// the neighbour skin 0.5 mm instead of 0.3, which changes the trajectories, not the fill):
+//   seeds 11, 12, 13: mean areal density 6.2006, 6.1608, 6.1448 kg/m^2 (std 0.47 %, largest pair 0.90 %);
+//   rel_l2 between them 0.030-0.036;
+//   shoe 20 % faster (0.42 m/s), seeds 11, 12, 13: 5.7965, 5.8329, 5.6414 kg/m^2, -5.1 % to -9.0 % from
+//   each seed of the reference speed; rel_l2 0.069-0.107.
+//   (At the 0.3 mm skin, 2026-12-22: seeds 6.1713, 6.1588, 6.0752, largest pair 1.58 %, rel_l2 0.031-0.035;
+//   faster -5.0 % to -7.9 %, rel_l2 0.066-0.100.)
+// A tolerance of 2 % on the mean lies above the largest seed-to-seed difference (0.90 %; 1.58 % before)
+// and below the smallest speed effect (5.1 %); 0.05 on rel_l2 sits between 0.036 and 0.069.
 constexpr double kSmoothing_m = 0.002;
 constexpr double kMeanTolerance = 0.02;
 constexpr double kL2Tolerance = 0.05;
