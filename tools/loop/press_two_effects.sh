@@ -23,7 +23,10 @@
 # contact then skipped), stopped at 29 CPU minutes in pass 3. CLI_LOOP_TRY=2 on two levels (2026-12-25):
 # the hysteretic contact kept in pass 1 (BIC 78.0 -> 57.8, held-out chi^2 896 -> 15.7; the bridges' fit
 # had the lower BIC but a held-out chi^2 of 3071), then in pass 2 no candidate matched (capillary cosine
-# 0.07): one effect of two, 249 simulations, about 16 CPU minutes.
+# 0.07): one effect of two, 249 simulations, about 16 CPU minutes. With the refit search (the same day,
+# resumed): pass 2 recalibrated rolling resistance and the bridges anyway; the bridges' fit lowered BIC
+# 57.8 -> 19.2 (fitted chi^2 51.4 -> 6.5) but put V at its lower bound and raised the held-out chi^2
+# 15.7 -> 42.3: refused. 411 simulations, about 30 CPU minutes (docs/loop.md).
 # Usage: tools/loop/press_two_effects.sh build/src/tiledem .   (CLI_LOOP_KEEP=DIR: keep the folder)
 source "$(dirname "$0")/../../tests/scripts/lib/loop_setup.sh" || { echo "FAIL: cannot read the loop scripts' setup (run this script from its place in the repository)" >&2; exit 2; }
 
