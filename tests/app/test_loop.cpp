@@ -205,7 +205,7 @@ TEST_CASE("loop passes: kept is the lowest BIC of the candidates whose BIC and h
 TEST_CASE("loop recalibrations: the matching ones up to --try; none matching, a refit search of the best-ranked", "[loop]") {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   using V = std::vector<int>;
-  // Cosines in rank order (the pass's first trace on the hidden set: hysteretic 0.927, hertz 0.909, ...)
+  // Cosines in rank order (illustrative values: three that match, one that does not)
   RecalibrationPlan p = plan_recalibrations({0.927, 0.909, 0.51, 0.3}, 2, true);
   CHECK(p.which == V{0, 1});  // --try 2: the two best that match
   CHECK(!p.refit_search);
