@@ -266,7 +266,11 @@ and summary.json metrics. Exit status: 0 all completed, 2 bad input, 3 a run fai
       ->required()
       ->allow_extra_args(false);
   calibrate->add_option("--out", cal.out_dir, "the calibration's folder: runs/, calibration.json, report.md")->required();
-  calibrate->add_option("--budget", cal.budget, "design points in all (default 10 per parameter)")->check(positive_number());
+  calibrate->add_option("--budget", cal.budget, "design points in all (default: --points-per-param per parameter)")
+      ->check(positive_number());
+  calibrate->add_option("--points-per-param", cal.points_per_param,
+                        "design points per fitted parameter when --budget is not given (default 10)")
+      ->check(positive_number());
   calibrate->add_option("--refine", cal.refine,
                         "share of the budget for the second batch near the first fit (default 0.333; 0: none)")
       ->check(non_negative_number());
@@ -302,9 +306,16 @@ out of the fit. Outputs: DIR/calibration.json, DIR/report.md, DIR/runs.csv, PNGs
       ->allow_extra_args(false);
   loop_cmd->add_option("--candidates", lp.candidates, "the candidate effects, a YAML file (docs/loop.md)")->required();
   loop_cmd->add_option("--out", lp.out_dir, "the loop's folder: before/, trace/, after/ (after-NAME/; pass k: after<k>-NAME/), loop.json, report.md")->required();
-  loop_cmd->add_option("--budget", lp.budget, "design points of the first calibration (default 10 per parameter)")
+  loop_cmd->add_option("--budget", lp.budget,
+                       "design points of the first calibration (default: --points-per-param per declared parameter)")
       ->check(positive_number());
-  loop_cmd->add_option("--budget-after", lp.budget_after, "design points of the calibration with the added effect")
+  loop_cmd->add_option("--budget-after", lp.budget_after,
+                       "design points of every calibration with an added effect, whatever its parameter count "
+                       "(default: --points-per-param per parameter it fits)")
+      ->check(positive_number());
+  loop_cmd->add_option("--points-per-param", lp.points_per_param,
+                       "design points per fitted parameter of a calibration whose budget is not given (default 10, "
+                       "tiledem calibrate's): the recalibration of a candidate scales with its parameters")
       ->check(positive_number());
   loop_cmd->add_option("--try", lp.try_count,
                        "recalibrate up to this many of the best-ranked candidates that match (cosine >= 0.5) and "

@@ -658,12 +658,14 @@ int run_calibrate_command(const CalibrateOptions& opt, std::ostream& log) {
         }
       }
   const int d = static_cast<int>(params.size());
-  const int budget = opt.budget > 0 ? opt.budget : 10 * std::max(d, 1);
+  const int budget = opt.budget > 0 ? opt.budget : opt.points_per_param * std::max(d, 1);
   const int n2 = opt.refine > 0 ? std::max(1, static_cast<int>(std::lround(budget * opt.refine))) : 0;
   const int n1 = budget - n2;
   if (problems.empty() && n1 < d + 2)
-    note(fmtv("--budget %d: the first batch (%d points) needs at least %d points for %d parameter%s", budget, n1, d + 2, d,
-             d == 1 ? "" : "s"));
+    note(fmtv("%s: the first batch (%d points) needs at least %d points for %d parameter%s",
+              opt.budget > 0 ? fmtv("--budget %d", budget).c_str()
+                             : fmtv("--points-per-param %d (budget %d)", opt.points_per_param, budget).c_str(),
+              n1, d + 2, d, d == 1 ? "" : "s"));
   if (!problems.empty()) {
     for (const std::string& p : problems) std::cerr << p << "\n";
     std::cerr << "tiledem: the calibration has " << problems.size() << " problem" << (problems.size() == 1 ? "" : "s")

@@ -62,7 +62,9 @@ struct CalibrateOptions : JobSettings {
   std::vector<std::string> datasets;   // folders (or dataset.yaml files)
   std::vector<std::string> params;     // key.path=[lo,hi]
   std::string out_dir;
-  int budget = 0;                      // design points (each runs every dataset and seed); 0: 10 per parameter
+  int budget = 0;                      // design points (each runs every dataset and seed); 0: points_per_param
+                                       // per parameter
+  int points_per_param = 10;           // the budget per parameter when `budget` is 0
   double refine = 1.0 / 3.0;           // share of the budget for the second batch (0: none)
   std::vector<std::string> seeds;      // case `seed` values run at every point (empty: the cases' own)
   std::uint64_t design_seed = 1;       // the Latin hypercubes' seed

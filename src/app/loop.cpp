@@ -568,6 +568,7 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     c0.params = opt.params;
     c0.out_dir = (out / "before").string();
     c0.budget = opt.budget;
+    c0.points_per_param = opt.points_per_param;
     c0.seeds = opt.seeds;
     c0.plots = opt.plots;
     int rc = run_calibrate_command(c0, log);

@@ -48,7 +48,9 @@ struct LoopOptions : JobSettings {
   std::vector<std::string> params;     // key.path=[lo,hi] of the declared parameters
   std::string candidates;              // CANDIDATES.yaml
   std::string out_dir;
-  int budget = 0, budget_after = 0;    // design points of the two calibrations (0: tiledem calibrate's default)
+  int budget = 0, budget_after = 0;    // design points of the two calibrations (0: points_per_param per parameter)
+  int points_per_param = 10;           // the budget of a calibration per parameter it fits, when its budget is 0: a
+                                       // candidate with four parameters gets four times a one-parameter candidate's
   std::vector<std::string> seeds;      // case `seed` values: every run (both calibrations', the residual's, the
                                        // trace's) at each, averaged (empty: the cases' own seed, one run)
   int try_count = 2;                   // recalibrate up to this many best-ranked matching candidates (choose_effect)

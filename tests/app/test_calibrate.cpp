@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -139,5 +140,23 @@ TEST_CASE("calibrate refuses bad input before running anything", "[calibrate]") 
   o.params = {"pairs.*.kn_N_m=[1000,2000]"};
   o.budget = 2;  // fewer first-batch points than a surrogate in one parameter needs
   CHECK(run_calibrate_command(o, log) == 2);
+  CHECK_FALSE(fs::exists(dir / "out" / "runs"));
+
+  // No --budget: --points-per-param times the parameter count, so 2 per parameter is 2 points for one
+  // parameter and 4 for two; a third of each (rounded, at least 1) is the second batch, which leaves 1 and
+  // 3 first-batch points, each one fewer than d + 2 (3, 4): both refused, the message giving the budget
+  // that follows from the count (a budget that ignored the count would say 2 both times)
+  std::ostringstream err;
+  std::streambuf* old = std::cerr.rdbuf(err.rdbuf());
+  o.budget = 0;
+  o.points_per_param = 2;
+  const int one = run_calibrate_command(o, log);
+  o.params = {"pairs.*.kn_N_m=[1000,2000]", "pairs.0.friction=[0.2,0.8]"};
+  const int two = run_calibrate_command(o, log);
+  std::cerr.rdbuf(old);
+  CHECK(one == 2);
+  CHECK(two == 2);
+  CHECK_THAT(err.str(), Catch::Contains("--points-per-param 2 (budget 2): the first batch (1 points) needs at least 3 points for 1 parameter"));
+  CHECK_THAT(err.str(), Catch::Contains("--points-per-param 2 (budget 4): the first batch (3 points) needs at least 4 points for 2 parameters"));
   CHECK_FALSE(fs::exists(dir / "out" / "runs"));
 }
