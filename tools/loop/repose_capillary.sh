@@ -19,11 +19,12 @@
 #    the smaller base are what a larger mu_r cannot give at once, and both candidates give them; the
 #    coordination number (3.45 with bridges against 2.6-2.8 without) is what the second fits tell apart.
 #  - ctl: the declared model itself (mu_r 0.5, no bridges): random within the uncertainty, nothing added.
-# Not in the suite, and it FAILS today (docs/loop.md, "liquid bridges hidden in a repose heap"): on one
-# specimen it named capillary and recovered theta; with replicates (this script) the declared fit runs to
-# mu_r's bound, 1.5, where the nominal bridges' signature is far outside the linear range, and no
-# candidate matches: the residual is structured, nothing is added (the control stays random).
-# Usage: tools/loop/repose_capillary.sh build/src/tiledem .   (about 4 minutes on 2 cores)
+# Not in the suite (about 6.5 minutes on 2 cores). docs/loop.md, "liquid bridges hidden in a repose heap":
+# with replicates the declared fit runs to a large mu_r (1.33-1.5), where the nominal bridges' signature is
+# far outside the linear range, and no candidate matches (capillary cosine 0.2); since the loop's refit
+# search (2026-12-25) the two best-ranked are recalibrated anyway and capillary is kept on BIC and the
+# held-out chi^2 (theta 85.0 +- 1.1 deg, mu_r 0.50: passes); before it, nothing was added.
+# Usage: tools/loop/repose_capillary.sh build/src/tiledem .
 # CLI_LOOP_KEEP=DIR: work in DIR and keep it (to read the reports)
 source "$(dirname "$0")/../../tests/scripts/lib/loop_setup.sh" || { echo "FAIL: cannot read the loop scripts' setup (run this script from its place in the repository)" >&2; exit 2; }
 
