@@ -59,6 +59,12 @@ sieve:                           # real granule diameters, cumulative mass passi
 scale:
   coarse_grain: 5                # simulated granules 1-3 mm
 
+neighbour:
+  skin_m: 0.0003                 # m (simulated); a pour: 0.3 mm. The default, 0.1 x the smallest diameter
+                                 # (0.1 mm), rebuilt the lists every 19 steps of the pour and spent 17.6-18.3 %
+                                 # of the loop on them; 0.3 mm 7.2-7.9 %, and 5 % less CPU (one thread,
+                                 # 2026-12-25: 31.2-32.0 s against 32.9-33.6; 0.2 mm 34.9 s, 0.5 mm 32.3 s)
+
 sources:
   - name: feed
     material: granule
