@@ -46,6 +46,9 @@ struct SourceConfig {
   double start_s = 0;                  // start time of the stage-relative insertion, s
   bool allow_empty = false;            // allow_empty: a fill stage in which it inserts nothing is not an error
   std::uint64_t seed = 12345;          // random seed of this source
+  std::string follows;                 // a wall's name: the region moves with that wall's translation and the
+                                       // granules start with its velocity added (a hopper over a feed shoe);
+                                       // "": the region stays where it is given
 };
 
 // ---- Walls ---------------------------------------------------------------------------------------

@@ -414,7 +414,25 @@ void read_sources(Context& ctx, const MapReader& root, CaseConfig& cfg, std::vec
     s.velocity = m.vec3("velocity_m_s");
     s.allow_empty = m.boolean("allow_empty");
     s.seed = m.has("seed") ? static_cast<std::uint64_t>(m.integer("seed")) : mix_seed(cfg.seed + 1 + i);
+    s.follows = m.has("follows") ? m.str("follows") : std::string();
     cfg.sources.push_back(s);
+  }
+}
+
+// A source that `follows` a wall names one of the case's walls, and one that moves.
+void check_source_walls(Context& ctx, const MapReader& root, const CaseConfig& cfg) {
+  std::vector<MapReader> items = root.maps("sources");
+  std::vector<std::string> wall_names;
+  for (const WallConfig& w : cfg.walls) wall_names.push_back(w.name);
+  for (std::size_t i = 0; i < cfg.sources.size() && i < items.size(); ++i) {
+    const SourceConfig& s = cfg.sources[i];
+    if (s.follows.empty()) continue;
+    const MapReader& m = items[i];
+    if (!check_name(ctx, s.follows, wall_names, "wall", m.at("follows"), m.path("follows"))) continue;
+    for (const WallConfig& w : cfg.walls)
+      if (w.name == s.follows && w.motion.kind == "fixed")
+        ctx.add(m.at("follows"), m.path("follows"),
+                "source `" + s.name + "` follows wall `" + s.follows + "`, which has no motion: leave `follows` out");
   }
 }
 
@@ -854,6 +872,7 @@ CaseConfig parse_root(const YAML::Node& doc, const std::string& name, const std:
   std::vector<std::string> source_names;
   read_sources(ctx, root, cfg, source_names);
   read_walls(ctx, root, cfg);
+  check_source_walls(ctx, root, cfg);
   read_stages(ctx, root, cfg);
   read_observers(ctx, root, cfg);
   check_law(ctx, root, cfg);

@@ -338,6 +338,15 @@ void Runner::Impl::build() {
           " motion but no stage names it, so it stays at its start pose (only the walls a stage names move)");
   }
 
+  // Sources that no fill stage names insert nothing: say so (a hopper a case offers, switched on by a --set)
+  for (std::size_t k = 0; k < cfg.sources.size(); ++k) {
+    bool named = false;
+    for (const StageConfig& s : cfg.stages)
+      if (const auto* fp = dynamic_cast<const FillParams*>(s.params.get()))
+        named |= std::find(fp->sources.begin(), fp->sources.end(), k) != fp->sources.end();
+    if (!named) say("note: source '" + cfg.sources[k].name + "' is named by no `fill` stage, so it inserts nothing");
+  }
+
   // Sources: random states
   source_rng.resize(cfg.sources.size());
   for (std::size_t k = 0; k < cfg.sources.size(); ++k) source_rng[k].seed(cfg.sources[k].seed);

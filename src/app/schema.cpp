@@ -669,7 +669,11 @@ SchemaNode build_case_schema() {
        bool_key("allow_empty", "true: a fill stage in which this source inserts no granule goes on (false: the run "
                                "stops with an error naming the source, e.g. a granule larger than the box)")
            .def("false"),
-       integer_key("seed", "random seed of this source (default: derived from the case `seed` and the source's index)").at_least(0)},
+       integer_key("seed", "random seed of this source (default: derived from the case `seed` and the source's index)").at_least(0),
+       string_key("follows", "name of a wall the box moves with (a hopper that keeps a moving feed shoe full): `lo_m`, "
+                             "`hi_m` are given at the wall's placed pose, the box follows its translation, and the granules "
+                             "start with the wall's velocity added; each batch fills what room the box has (up to "
+                             "`packing_fraction`) while a `fill` stage names the source; the wall must not rotate")},
       {{{"count", "mass_kg"}, true}});
   SchemaNode granules = list_of_maps_key(
       "granules", "the granules",

@@ -354,3 +354,69 @@ TEST_CASE("an explicit time step just below the stability limit is accepted, one
     CHECK(std::string(e.what()).find("tiny.yaml: time_step.dt_s") == 0);
   }
 }
+
+TEST_CASE("a source that follows a moving wall fills the wall's box where it is now (a hopper over a feed shoe)", "[runner][fill]") {
+  // An open box 6 mm square moving along x at 0.2 m/s (10 mm in 0.05 s), a source box inside it that
+  // follows it. 200 granules of 0.6-0.8 mm want a solid fraction of 0.36 of the 5 x 5 x 4 mm source box,
+  // more than its packing_fraction 0.3: they go in over several batches (one every 0.01 s), the later
+  // ones where the box has moved to. At the end every granule must be inside the moved box (its
+  // x from 10 to 16 mm, allowing a granule's radius and its overlap with a wall: 0.5 mm). A source box
+  // left where it was given would put the batches after the first at x 0.5-5.5 mm, behind the moving
+  // box's back wall (an infinite plane): those granules would be pushed along in front of it, outside the
+  // box, or blow up.
+  OneThread one_thread;
+  const std::string yaml = R"(materials:
+  - {name: granule, density_kg_m3: 1650}
+  - {name: steel}
+pairs:
+  - {materials: [granule, granule], kn_N_m: 400, restitution: 0.5, friction: 0.5}
+  - {materials: [granule, steel], kn_N_m: 400, restitution: 0.5, friction: 0.3}
+sieve: {sizes_m: [0.0006, 0.0008], passing_percent: [0, 100]}
+sources:
+  - {name: hopper, material: granule, lo_m: [0.0005, 0.0005, 0.002], hi_m: [0.0055, 0.0055, 0.006], count: 200,
+     packing_fraction: 0.3, follows: box, seed: 11}
+walls:
+  - name: box
+    kind: box
+    material: steel
+    lo_m: [0, 0, 0]
+    hi_m: [0.006, 0.006, 0.02]
+    open_top: true
+    motion: {kind: waypoints, times_s: [0, 0.05], positions_m: [[0, 0, 0], [0.01, 0, 0]]}
+stages:
+  - {name: fill, kind: fill, walls: [box], sources: [hopper], duration_s: 0.05}
+output: {dir: unused, vtk_every_s: 0.05, csv_every_s: 0.01}
+domain: {lo_m: [-0.001, -0.001, -0.001], hi_m: [0.02, 0.007, 0.02]}
+)";
+  const fs::path out = scratch("runner/follows");
+  std::ostringstream log;
+  Runner r(load(yaml), quiet(out, log));
+  const RunResult res = r.run();
+  INFO(log.str());
+  REQUIRE(res.status == RunStatus::completed);
+  CHECK(res.summary.granules_inserted == 200);
+  CHECK(log.str().find("source 'hopper': 200 granules") != std::string::npos);
+  const Particles& p = r.engine().particles();
+  REQUIRE(p.size() == 200);
+  double xmin = 1, xmax = -1;
+  for (std::size_t i = 0; i < p.size(); ++i) xmin = std::min(xmin, p.x[i].x), xmax = std::max(xmax, p.x[i].x);
+  CHECK(xmin > 0.010);
+  CHECK(xmax < 0.016);
+
+  // Bad input: a wall the case does not have, or one without a motion, named with the key
+  auto refused = [](const std::string& y) {
+    try {
+      load(y);
+    } catch (const CaseError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::string bad = yaml;
+  bad.replace(bad.find("follows: box"), 12, "follows: shoe");
+  CHECK_THAT(refused(bad), Catch::Contains("sources[0].follows") && Catch::Contains("shoe"));
+  bad = yaml;
+  bad.replace(bad.find("    motion: {"), bad.find("stages:") - bad.find("    motion: {"), "");
+  bad.replace(bad.find("walls: [box], "), 14, "");
+  CHECK_THAT(refused(bad), Catch::Contains("follows wall `box`, which has no motion"));
+}

@@ -3,6 +3,7 @@
 // later, when the granules of the last batch have fallen a little). Ends when every source is done
 // (and the kinetic-energy criterion holds, when the stage has one), or at max_duration_s.
 #include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "binary_io.h"
@@ -58,6 +59,28 @@ std::size_t insert_list(RunContext& ctx, const SourceConfig& sc) {
 std::string source_key(std::size_t k, const SourceConfig& sc) {
   return "source '" + sc.name + "' (sources[" + std::to_string(k) + "])";
 }
+
+// The wall a source follows (`follows`: the case wall's name; a box's six planes are `<name>_xlo` ...,
+// which share one motion, so the first of them), or null.
+const Wall* followed_wall(const Engine& eng, const SourceConfig& sc) {
+  for (const auto& w : eng.walls())
+    if (w->name() == sc.follows || w->name().rfind(sc.follows + "_", 0) == 0) return w.get();
+  return nullptr;
+}
+
+// A followed wall's translation from its placed pose (m) and its velocity (m/s) now. Throws ConfigError
+// when the wall has turned: a box region follows translations only.
+void follow(const Wall& w, std::size_t k, const SourceConfig& sc, Vec3& offset, Vec3& velocity) {
+  const RigidState& now = w.state();
+  const RigidState& rest = w.placement();
+  const Quat turn = now.orientation * rest.orientation.conjugate();
+  const double angle = 2.0 * std::atan2(std::sqrt(turn.x * turn.x + turn.y * turn.y + turn.z * turn.z), std::fabs(turn.w));
+  if (angle > 1e-9)
+    throw ConfigError(source_key(k, sc) + " follows wall '" + sc.follows + "', which has turned by " +
+                      fmt("%.4g", angle) + " rad: a source box follows a wall's translation only");
+  offset = now.position - rest.position;
+  velocity = now.velocity;
+}
 std::string allow_empty_hint(std::size_t k) {
   return "; set sources[" + std::to_string(k) + "].allow_empty: true if the case means it to";
 }
@@ -107,6 +130,19 @@ class FillStage : public Stage {
       InsertRequest req;
       req.lo = sc.region_lo;
       req.hi = sc.region_hi;
+      req.velocity = sc.velocity;
+      if (!sc.follows.empty()) {
+        const Wall* w = followed_wall(ctx.eng, sc);
+        if (!w) throw ConfigError(source_key(k, sc) + " follows wall '" + sc.follows + "', which the run does not have");
+        Vec3 offset, v;
+        follow(*w, k, sc, offset, v);
+        req.lo = req.lo + offset, req.hi = req.hi + offset;
+        req.velocity = req.velocity + v;
+        for (int c = 0; c < 3; ++c)
+          if (req.lo[c] < ctx.cfg.domain_lo[c] || req.hi[c] > ctx.cfg.domain_hi[c])
+            throw ConfigError(source_key(k, sc) + ": its box, following wall '" + sc.follows + "', has left the domain at t = " +
+                              fmt("%.4g", t) + " s (granules put there would be removed): make `domain` larger");
+      }
       req.vertical_cylinder = sc.vertical_cylinder;
       if (sc.count > 0) {
         req.count = sc.count - sp.inserted;
@@ -116,7 +152,6 @@ class FillStage : public Stage {
       }
       req.max_packing = sc.packing_fraction;
       req.material = ctx.source_material[k];
-      req.velocity = sc.velocity;
       InsertResult r = insert_random(ctx.eng, ctx.sieve, req, ctx.source_rng[k]);
       sp.inserted += r.inserted;
       sp.mass_kg += r.mass_kg;
@@ -148,6 +183,11 @@ class FillStage : public Stage {
       std::string what = std::to_string(sp.inserted) + " granules (" + fmt("%.4g", sp.mass_kg * 1e3) + " g)";
       if (sp.done) {
         ctx.say("  source '" + src.name + "': " + what + " inserted");
+      } else if (!src.follows.empty() && sp.inserted > 0) {
+        // A hopper over a moving wall fills what room its box has, batch by batch, until the stage ends:
+        // powder left in it is what a hopper has, not a shortfall
+        ctx.say("  source '" + src.name + "' (following wall '" + src.follows + "'): " + what + " inserted, " +
+                fmt("%.4g", (src.mass_kg - sp.mass_kg) * 1e3) + " g left in it");
       } else {
         ctx.say("  warning: source '" + src.name + "' inserted only " + what + " of " +
                 (src.count > 0 ? std::to_string(src.count) + " granules" : fmt("%.4g", src.mass_kg * 1e3) + " g") +
