@@ -65,6 +65,15 @@ sources:
     packing_fraction: 0.32
     seed: 11
 
+  - name: hopper                   # off unless a fill stage names it: the hopper over the shoe, which keeps
+    material: granule              # it full during the stroke. Switch it on with
+    lo_m: [-0.052, -0.012, 0.0250] #   --set stages.2.kind=fill --set 'stages.2.sources=[hopper]'
+    hi_m: [-0.018, 0.012, 0.0320]  # the top 7 mm of the shoe (at its placed pose; the box follows the shoe):
+    mass_kg: 0.030                 # every 10 ms what room it has is filled up to the packing fraction, so the
+    packing_fraction: 0.32         # shoe fills to its top and stays full (30 g: more than a stroke takes;
+    follows: shoe                  # docs/press.md, "A hopper over the shoe")
+    seed: 12
+
 walls:
   - name: die
     kind: mesh
