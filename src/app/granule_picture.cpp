@@ -199,6 +199,27 @@ std::vector<std::array<double, 4>> outline_segments(const SurfaceMesh& m, ViewAx
   return out;
 }
 
+std::vector<std::array<double, 4>> section_segments(const SurfaceMesh& m, double y0) {
+  std::vector<std::array<double, 4>> out;
+  for (const auto& t : m.triangles) {
+    // Points where the edges cross from one side to the other (a vertex on the plane counts on the +
+    // side, so that a triangle with one vertex on it and the others on either side gives one segment)
+    double pts[2][2];
+    int n = 0;
+    for (int e = 0; e < 3 && n < 2; ++e) {
+      const Vec3& a = m.vertices[t[e]];
+      const Vec3& b = m.vertices[t[(e + 1) % 3]];
+      const double sa = a.y - y0, sb = b.y - y0;
+      if ((sa >= 0) == (sb >= 0)) continue;
+      const double f = sa / (sa - sb);
+      pts[n][0] = a.x + f * (b.x - a.x), pts[n][1] = a.z + f * (b.z - a.z);
+      ++n;
+    }
+    if (n == 2) out.push_back({pts[0][0], pts[0][1], pts[1][0], pts[1][1]});
+  }
+  return out;
+}
+
 PictureRaster render_picture(const Particles& p, const std::vector<SurfaceMesh>& walls, const PictureSpec& s,
                              const std::vector<Rgb>& wall_colors) {
   const Projected lo = project(s.axis, s.lo), hi = project(s.axis, s.hi);

@@ -84,6 +84,11 @@ void draw_segment(Raster& r, double i0, double j0, double i1, double j1, Rgb c, 
 std::vector<std::array<double, 4>> outline_segments(const SurfaceMesh& world, ViewAxis a, double feature_deg = 30,
                                                     double min_len_m = 0);
 
+// Where a (world-frame) triangle mesh crosses the vertical plane y = y0: one segment {x0, z0, x1, z1} (m)
+// per triangle that the plane cuts through (a triangle lying in the plane, or touching it at a vertex
+// or along an edge only, gives none: its neighbours give the line).
+std::vector<std::array<double, 4>> section_segments(const SurfaceMesh& world, double y0);
+
 // What one picture shows.
 struct PictureSpec {
   ViewAxis axis = ViewAxis::plan_z;

@@ -155,6 +155,38 @@ TEST_CASE("a mesh wall's outline is drawn where the wall is, at its pose, withou
   CHECK(outline_segments(box, ViewAxis::plan_z).size() >= 8);
 }
 
+TEST_CASE("a wall cut by a vertical plane: the segments lie on its faces and add up to its outline", "[pictures]") {
+  // The open box [-6, 6] x [-4, 4] x [-2, 6] mm moved by +2 mm along x, cut by y = 1 mm: the walls
+  // x = -4 and 8 mm (8 mm tall each) and the floor z = -2 mm (12 mm long), no top: 28 mm of line. A plane
+  // beside the box (y = 5 mm) cuts nothing. Each segment lies on one face, to round-off.
+  RigidState pose;
+  pose.position = {0.002, 0, 0};
+  const SurfaceMesh box = to_world(box_surface("box", {-0.006, -0.004, -0.002}, {0.006, 0.004, 0.006}, true), pose);
+  const auto cut = section_segments(box, 0.001);
+  REQUIRE(!cut.empty());
+  double length = 0;
+  for (const auto& e : cut) {
+    length += std::hypot(e[2] - e[0], e[3] - e[1]);
+    const bool left = std::fabs(e[0] + 0.004) < 1e-12 && std::fabs(e[2] + 0.004) < 1e-12;
+    const bool right = std::fabs(e[0] - 0.008) < 1e-12 && std::fabs(e[2] - 0.008) < 1e-12;
+    const bool floor = std::fabs(e[1] + 0.002) < 1e-12 && std::fabs(e[3] + 0.002) < 1e-12;
+    CHECK((left || right || floor));
+  }
+  CHECK(length == Approx(0.028).epsilon(1e-9));
+  CHECK(section_segments(box, 0.005).empty());
+  // One slanted triangle (0, -1, 0), (0, 1, 2), (1, 1, 0) mm cut by y = 0: its first edge is crossed
+  // half way, at (x, z) = (0, 1) mm, its third half way too, at (0.5, 0) mm; the second lies at y = 1
+  SurfaceMesh tri;
+  tri.vertices = {{0, -0.001, 0}, {0, 0.001, 0.002}, {0.001, 0.001, 0}};
+  tri.triangles = {{0, 1, 2}};
+  const auto t = section_segments(tri, 0.0);
+  REQUIRE(t.size() == 1);
+  CHECK(t[0][0] == Approx(0).margin(1e-15));
+  CHECK(t[0][1] == Approx(0.001));
+  CHECK(t[0][2] == Approx(0.0005));
+  CHECK(t[0][3] == Approx(0).margin(1e-15));
+}
+
 namespace {
 
 std::string box_case(const std::string& observer, const std::string& output = "output: {dir: unused}\n") {

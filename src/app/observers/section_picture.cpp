@@ -1,7 +1,8 @@
 // Observer `section_picture`: granules_section.png at the end of a completed run, the picture a
 // newcomer opens: the granules cut by the vertical plane y = mean granule y, drawn as the circles of
 // the cut (anti-aliased discs, src/app/granule_picture.h) and coloured by granule diameter (mm, colour
-// bar over the cut granules' range), the section's extent plus 3 %.
+// bar over the cut granules' range), the walls drawn where the plane cuts them (section_segments, one
+// colour per case wall, with a key), the section's extent plus 3 %.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -11,13 +12,18 @@
 #include "plot.h"
 #include "run_context.h"
 #include "runner.h"
+#include "vtk_writer.h"
 
 namespace tiledem {
 
 namespace {
 
-// The section picture of `p` at time t_s (s) into `path`. Returns "" when nothing is cut.
-std::string section_picture(const Particles& p, double t_s, const std::string& path) {
+// The section picture of `p` at time t_s (s) into `path`, with the walls (world-frame drawings, one
+// colour each; `keys`: the key's entries, one per case wall) cut by the same plane. Returns "" when
+// nothing is cut.
+std::string section_picture(const Particles& p, double t_s, const std::string& path, const std::vector<SurfaceMesh>& walls,
+                            const std::vector<Rgb>& colours, const std::vector<std::pair<std::string, Rgb>>& keys,
+                            const std::string& colour_label) {
   if (p.size() == 0) return "";
   double yc = 0;
   for (const Vec3& x : p.x) yc += x.y;
@@ -51,7 +57,15 @@ std::string section_picture(const Particles& p, double t_s, const std::string& p
   for (const Cut& c : cuts) spec.d_lo_m = std::min(spec.d_lo_m, c.d), spec.d_hi_m = std::max(spec.d_hi_m, c.d);
   for (const Cut& c : cuts)
     draw_granule(pic.raster, f, c.x, c.z, c.rc, spec.d_hi_m > spec.d_lo_m ? (c.d - spec.d_lo_m) / (spec.d_hi_m - spec.d_lo_m) : 0.5);
+  // The walls where the plane cuts them, over the granules (outside the frame: clipped)
+  const double line_px = std::clamp(spec.width_px / 700.0, 1.5, 3.0);
+  for (std::size_t w = 0; w < walls.size(); ++w)
+    for (const auto& e : section_segments(walls[w], yc))
+      draw_segment(pic.raster, f.i_of(e[0]), f.j_of(e[1]), f.i_of(e[2]), f.j_of(e[3]),
+                   colours.empty() ? Rgb{0, 0, 0} : colours[w % colours.size()], line_px);
   PictureText text;
+  text.walls = keys;
+  text.colour_label = colour_label;
   text.title = "granules cut by the plane y = " + fmt("%.4g", yc * 1e3) + " mm\nt = " + fmt("%.4g", t_s) + " s, " +
                std::to_string(cuts.size()) + " of " + std::to_string(p.size()) + " granules cut";
   text.u_label = "x (mm)", text.v_label = "z (mm)";
@@ -66,8 +80,26 @@ class SectionPicture : public Observer {
   void finish(RunContext& ctx, RunResult& res) override {
     if (res.status != RunStatus::completed || !ctx.plots) return;
     try {
+      // The walls at their pose now, one colour per case wall (a box is six engine walls of one case wall)
+      std::vector<SurfaceMesh> walls;
+      std::vector<Rgb> colours;
+      std::vector<std::pair<std::string, Rgb>> keys;
+      std::vector<std::size_t> cases;
+      for (std::size_t k = 0; k < ctx.walls.size(); ++k) {
+        walls.push_back(to_world(ctx.walls[k].surface, ctx.eng.walls()[k]->state()));
+        const std::size_t c = static_cast<std::size_t>(ctx.walls[k].config_index);
+        const std::size_t n = std::find(cases.begin(), cases.end(), c) - cases.begin();
+        if (n == cases.size()) {
+          cases.push_back(c);
+          keys.push_back({ctx.wall_config_name(k), wall_palette()[n % wall_palette().size()]});
+        }
+        colours.push_back(keys[n].second);
+      }
+      const double cg = ctx.cfg.coarse_grain;
       res.picture = section_picture(ctx.eng.particles(), ctx.eng.time(),
-                                    (std::filesystem::path(ctx.out) / "granules_section.png").string());
+                                    (std::filesystem::path(ctx.out) / "granules_section.png").string(), walls, colours, keys,
+                                    cg != 1 ? "granule diameter (mm, simulated: " + fmt("%g", cg) + " x real)"
+                                            : "granule diameter (mm)");
     } catch (const std::exception& e) {
       ctx.say(std::string("warning: no section picture: ") + e.what());
     }
@@ -78,7 +110,7 @@ class SectionPicture : public Observer {
 
 ObserverKind section_picture_observer() {
   return with_outputs(plain_observer_kind<SectionPicture>(
-      "section_picture", "granules_section.png at the end: a vertical cut through the bed, granules coloured by diameter."), no_outputs);
+      "section_picture", "granules_section.png at the end: a vertical cut through the bed, granules coloured by diameter, the walls where the cut meets them."), no_outputs);
 }
 
 }  // namespace tiledem
