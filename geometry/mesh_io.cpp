@@ -112,9 +112,13 @@ void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
     fail(path, "the header announces " + count + " " + what + ", more than a file of " + std::to_string(size) +
                    " bytes can hold");
   };
-  auto too_many = [&](const std::string& tok) {  // a count that is not a number is left to assimp
-    if (tok.empty() || !std::all_of(tok.begin(), tok.end(), [](unsigned char c) { return std::isdigit(c); })) return false;
-    return tok.size() > 19 || std::stoull(tok) > size;
+  // A count is read as assimp reads it, by its leading digits ("12abc" is 12); a token without any is left
+  // to assimp
+  auto too_many = [&](const std::string& tok) {
+    const std::size_t nd = static_cast<std::size_t>(
+        std::find_if(tok.begin(), tok.end(), [](unsigned char c) { return !std::isdigit(c); }) - tok.begin());
+    if (nd == 0) return false;
+    return nd > 19 || std::stoull(tok.substr(0, nd)) > size;
   };
   std::string line;
   if (ply) {
@@ -293,7 +297,12 @@ void precheck_counts(const std::string& path, std::uintmax_t size, bool ply) {
     std::istringstream ls(line);
     std::string tok;
     while (k < 3 && ls >> tok) {
-      if (k == 0 && tok.find("OFF") != std::string::npos && !std::isdigit(static_cast<unsigned char>(tok[0]))) continue;
+      if (k == 0 && tok.find("OFF") != std::string::npos && !std::isdigit(static_cast<unsigned char>(tok[0]))) {
+        // The keyword; assimp reads what follows it in the same token as the vertex count ("OFF666..." was
+        // 13 GB of vertices: found by tools/fuzz.sh, tests/fuzz/regressions/off_count_in_keyword.off)
+        tok = tok.substr(tok.find("OFF") + 3);
+        if (tok.empty()) continue;
+      }
       if (too_many(tok)) refuse(what[k], tok);
       ++k;
     }

@@ -393,6 +393,13 @@ TEST_CASE("OFF and PLY headers announcing more elements than the file holds are 
                   "element face 123456789012\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
   CHECK_THROWS_WITH(load_mesh(off), Catch::Contains("huge.off") && Catch::Contains("announces 8999999910 vertices"));
   CHECK_THROWS_WITH(load_mesh(off2), Catch::Contains("announces 99999999 faces"));
+  // The count glued to the keyword, as assimp reads it (13 GB asked for: tests/fuzz/regressions/
+  // off_count_in_keyword.off), and one followed by letters
+  const std::string off3 = tmp().file("glued.off"), off4 = tmp().file("letters.off");
+  write_text(off3, "OFF66666666666666666666\n8 6 0\n0 0 0\n1 0 0\n1 1 0\n");
+  write_text(off4, "OFF\n99999999x 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  CHECK_THROWS_WITH(load_mesh(off3), Catch::Contains("announces 66666666666666666666 vertices"));
+  CHECK_THROWS_WITH(load_mesh(off4), Catch::Contains("announces 99999999x vertices"));
   CHECK_THROWS_WITH(load_mesh(ply), Catch::Contains("announces 123456789012 'face' elements"));
   // A PLY header that never ends, or with a malformed list property, is refused (assimp's parser looped
   // forever on "property list uchar" without end_header: tests/fuzz/regressions/ply_no_end_header.ply)
