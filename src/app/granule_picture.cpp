@@ -199,6 +199,19 @@ std::vector<std::array<double, 4>> outline_segments(const SurfaceMesh& m, ViewAx
   return out;
 }
 
+void wall_colours(const std::vector<std::size_t>& config_index, const std::function<std::string(std::size_t)>& name,
+                  std::vector<Rgb>& colours, std::vector<std::pair<std::string, Rgb>>& keys) {
+  std::vector<std::size_t> cases;
+  for (std::size_t k = 0; k < config_index.size(); ++k) {
+    const std::size_t n = static_cast<std::size_t>(std::find(cases.begin(), cases.end(), config_index[k]) - cases.begin());
+    if (n == cases.size()) {
+      cases.push_back(config_index[k]);
+      keys.push_back({name(k), wall_palette()[n % wall_palette().size()]});
+    }
+    colours.push_back(keys[n].second);
+  }
+}
+
 std::vector<std::array<double, 4>> section_segments(const SurfaceMesh& m, double y0) {
   std::vector<std::array<double, 4>> out;
   for (const auto& t : m.triangles) {

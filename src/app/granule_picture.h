@@ -6,6 +6,7 @@
 // silhouette of their drawings at their current pose) over them. gnuplot (plot.h) frames the raster
 // pixel for pixel with axes in mm, a title, the walls' key and a colour bar of the same colormap.
 #pragma once
+#include <functional>
 #include <array>
 #include <string>
 #include <vector>
@@ -112,6 +113,12 @@ PictureRaster render_picture(const Particles& p, const std::vector<SurfaceMesh>&
 
 // The colours walls are drawn in, in order (black, dark red, blue, dark green, ...).
 const std::vector<Rgb>& wall_palette();
+
+// One palette colour per case wall, in the case's order (a box is six engine walls of one case wall):
+// config_index[k] is engine wall k's case wall, name(k) that wall's name. Gives each engine wall's
+// colour, and the key's entries (name, colour), one per case wall.
+void wall_colours(const std::vector<std::size_t>& config_index, const std::function<std::string(std::size_t)>& name,
+                  std::vector<Rgb>& colours, std::vector<std::pair<std::string, Rgb>>& keys);
 std::string hex(Rgb c);
 
 // Labels around the raster.

@@ -160,16 +160,9 @@ class GranulePictures : public PeriodicObserver {
     // One colour per case wall (a box is six engine walls of one case wall), in the case's order
     PictureText text;
     std::vector<Rgb> colours;
-    std::vector<std::size_t> cases;
-    for (std::size_t k = 0; k < ctx.walls.size(); ++k) {
-      const std::size_t c = static_cast<std::size_t>(ctx.walls[k].config_index);
-      std::size_t n = std::find(cases.begin(), cases.end(), c) - cases.begin();
-      if (n == cases.size()) {
-        cases.push_back(c);
-        text.walls.push_back({ctx.wall_config_name(k), wall_palette()[n % wall_palette().size()]});
-      }
-      colours.push_back(text.walls[n].second);
-    }
+    std::vector<std::size_t> index;
+    for (const auto& w : ctx.walls) index.push_back(w.config_index);
+    wall_colours(index, [&](std::size_t k) { return ctx.wall_config_name(k); }, colours, text.walls);
     text.colour_label = coarse_grain_ != 1 ? "granule diameter (mm, simulated: " + fmt("%g", coarse_grain_) + " x real)"
                                            : "granule diameter (mm)";
     for (ViewAxis a : p_.views) {

@@ -82,19 +82,14 @@ class SectionPicture : public Observer {
     try {
       // The walls at their pose now, one colour per case wall (a box is six engine walls of one case wall)
       std::vector<SurfaceMesh> walls;
-      std::vector<Rgb> colours;
-      std::vector<std::pair<std::string, Rgb>> keys;
-      std::vector<std::size_t> cases;
+      std::vector<std::size_t> index;
       for (std::size_t k = 0; k < ctx.walls.size(); ++k) {
         walls.push_back(to_world(ctx.walls[k].surface, ctx.eng.walls()[k]->state()));
-        const std::size_t c = static_cast<std::size_t>(ctx.walls[k].config_index);
-        const std::size_t n = std::find(cases.begin(), cases.end(), c) - cases.begin();
-        if (n == cases.size()) {
-          cases.push_back(c);
-          keys.push_back({ctx.wall_config_name(k), wall_palette()[n % wall_palette().size()]});
-        }
-        colours.push_back(keys[n].second);
+        index.push_back(ctx.walls[k].config_index);
       }
+      std::vector<Rgb> colours;
+      std::vector<std::pair<std::string, Rgb>> keys;
+      wall_colours(index, [&](std::size_t k) { return ctx.wall_config_name(k); }, colours, keys);
       const double cg = ctx.cfg.coarse_grain;
       res.picture = section_picture(ctx.eng.particles(), ctx.eng.time(),
                                     (std::filesystem::path(ctx.out) / "granules_section.png").string(), walls, colours, keys,
