@@ -60,11 +60,11 @@ std::string source_key(std::size_t k, const SourceConfig& sc) {
   return "source '" + sc.name + "' (sources[" + std::to_string(k) + "])";
 }
 
-// The wall a source follows (`follows`: the case wall's name; a box's six planes are `<name>_xlo` ...,
-// which share one motion, so the first of them), or null.
-const Wall* followed_wall(const Engine& eng, const SourceConfig& sc) {
-  for (const auto& w : eng.walls())
-    if (w->name() == sc.follows || w->name().rfind(sc.follows + "_", 0) == 0) return w.get();
+// The wall a source follows (`follows`: the case wall's name, matched exactly; a box is six engine
+// walls of one case wall, which share one motion, so the first of them), or null.
+const Wall* followed_wall(const RunContext& ctx, const SourceConfig& sc) {
+  for (std::size_t k = 0; k < ctx.walls.size() && k < ctx.eng.walls().size(); ++k)
+    if (ctx.wall_config_name(k) == sc.follows) return ctx.eng.walls()[k].get();
   return nullptr;
 }
 
@@ -132,7 +132,7 @@ class FillStage : public Stage {
       req.hi = sc.region_hi;
       req.velocity = sc.velocity;
       if (!sc.follows.empty()) {
-        const Wall* w = followed_wall(ctx.eng, sc);
+        const Wall* w = followed_wall(ctx, sc);
         if (!w) throw ConfigError(source_key(k, sc) + " follows wall '" + sc.follows + "', which the run does not have");
         Vec3 offset, v;
         follow(*w, k, sc, offset, v);
@@ -187,7 +187,9 @@ class FillStage : public Stage {
         // A hopper over a moving wall fills what room its box has, batch by batch, until the stage ends:
         // powder left in it is what a hopper has, not a shortfall
         ctx.say("  source '" + src.name + "' (following wall '" + src.follows + "'): " + what + " inserted, " +
-                fmt("%.4g", (src.mass_kg - sp.mass_kg) * 1e3) + " g left in it");
+                (src.count > 0 ? std::to_string(src.count - sp.inserted) + " granules"
+                               : fmt("%.4g", (src.mass_kg - sp.mass_kg) * 1e3) + " g") +
+                " left in it");
       } else {
         ctx.say("  warning: source '" + src.name + "' inserted only " + what + " of " +
                 (src.count > 0 ? std::to_string(src.count) + " granules" : fmt("%.4g", src.mass_kg * 1e3) + " g") +
