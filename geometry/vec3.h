@@ -58,6 +58,8 @@ struct Quat {
     return v + w * t + cross(u, t);
   }
   constexpr Vec3 inverse_rotate(const Vec3& v) const { return conjugate().rotate(v); }
+  // The rotation's angle, rad, in [0, pi] (atan2 keeps it accurate near 0, where acos(w) is not).
+  double angle() const { return 2.0 * std::atan2(std::sqrt(x * x + y * y + z * z), std::fabs(w)); }
 };
 
 }  // namespace tiledem

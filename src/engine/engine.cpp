@@ -20,12 +20,6 @@ std::string vec_str(const Vec3& v) {
   return b;
 }
 
-// Rotation angle of q, rad.
-double quat_angle(const Quat& q) {
-  double s = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z);
-  return 2.0 * std::atan2(s, std::fabs(q.w));
-}
-
 }  // namespace
 
 Engine::Engine(ContactModel model, const EngineSettings& s)
@@ -210,7 +204,7 @@ bool Engine::bounds_exceed_skin(double dmax, const Vec3& lo, const Vec3& hi) con
     const RigidState& now = walls_[k]->state();
     const RigidState& b = wall_build_[k];
     const Vec3 a = now.position - b.position;
-    const double theta = quat_angle(now.orientation * b.orientation.conjugate());
+    const double theta = (now.orientation * b.orientation.conjugate()).angle();
     double lever = 0;
     if (theta > 0) {
       Vec3 far;

@@ -64,6 +64,20 @@ std::string write_file(const std::string& name, const std::string& text) {
 
 }  // namespace
 
+TEST_CASE("Quat::angle: the rotation's angle, exact, and the same for q and -q", "[motion]") {
+  // axis_angle(a, t).angle() must give t back: atan2 of |sin(t/2)| and |cos(t/2)| is exact to
+  // rounding (1e-15 relative), also at 1e-8 rad where 2 acos(w) loses half its digits (w = 1 - 1e-17)
+  for (double t : {0.0, 1e-8, 0.3, 1.0, 2.5, kPi}) {
+    const Quat q = Quat::axis_angle({0.3, -1.0, 0.2}, t);
+    CHECK(q.angle() == Approx(t).margin(1e-15).epsilon(1e-13));
+    CHECK(Quat(-q.w, -q.x, -q.y, -q.z).angle() == Approx(t).margin(1e-15).epsilon(1e-13));
+  }
+  // A composed turn: 0.4 then 0.7 rad about the same axis is 1.1 rad; q q* is no turn
+  const Quat a = Quat::axis_angle({0, 0, 1}, 0.4), b = Quat::axis_angle({0, 0, 1}, 0.7);
+  CHECK((b * a).angle() == Approx(1.1).epsilon(1e-13));
+  CHECK((a * a.conjugate()).angle() == Approx(0).margin(1e-15));
+}
+
 TEST_CASE("fixed motion: the pose, no velocity", "[motion]") {
   const Quat q = Quat::axis_angle({0, 1, 0}, 0.3);
   FixedMotion m({0.1, 0.2, 0.3}, q);

@@ -73,8 +73,7 @@ const Wall* followed_wall(const RunContext& ctx, const SourceConfig& sc) {
 void follow(const Wall& w, std::size_t k, const SourceConfig& sc, Vec3& offset, Vec3& velocity) {
   const RigidState& now = w.state();
   const RigidState& rest = w.placement();
-  const Quat turn = now.orientation * rest.orientation.conjugate();
-  const double angle = 2.0 * std::atan2(std::sqrt(turn.x * turn.x + turn.y * turn.y + turn.z * turn.z), std::fabs(turn.w));
+  const double angle = (now.orientation * rest.orientation.conjugate()).angle();
   if (angle > 1e-9)
     throw ConfigError(source_key(k, sc) + " follows wall '" + sc.follows + "', which has turned by " +
                       fmt("%.4g", angle) + " rad: a source box follows a wall's translation only");
