@@ -83,9 +83,8 @@ set -e
 # three replicates and are checked by the plain pass.
 if [ -n "${TILEDEM_SANITIZED:-}" ]; then seeds=1,2; tries=1; else seeds=${CLI_LOOP_SEEDS:-1,2,3}; tries=3; fi
 loop() {  # name
-  /usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "$1" --held-out "${1}40" --params 'pairs.*.kn_N_m=log[1000,8000]' \
-    --candidates "$cands" --budget 5 --budget-after 8 --try $tries --seeds "$seeds" --max-effects 1 --jobs 2 --out "loop_$1" > "loop_$1.log" 2>&1 ||
-    { cat "loop_$1.log"; fail "the loop on $1 failed"; }
+  run_loop "loop_$1" "$1" --held-out "${1}40" --params 'pairs.*.kn_N_m=log[1000,8000]' \
+    --candidates "$cands" --budget 5 --budget-after 8 --try $tries --seeds "$seeds" --max-effects 1 --jobs 2
   grep -v "^\[" "loop_$1.log" | grep -v "^ *run " || true
 }
 loop hidden

@@ -77,9 +77,8 @@ dataset ctl800 truth_ctl800 $n800
 dataset ctl300 truth_ctl300 $n300
 
 loop() {  # name
-  /usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "$1" "${1}800" --held-out "${1}300" --params 'pairs.0.rolling_friction=[0.05,1.5]' \
-    --candidates "$repo/tests/inputs/repose_fine_candidates.yaml" --budget 5 --budget-after 8 --try 2 --seeds "${CLI_LOOP_SEEDS:-1,2,3}" --jobs 2 --out "loop_$1" \
-    > "loop_$1.log" 2>&1 || { cat "loop_$1.log"; fail "the loop on $1 failed"; }
+  run_loop "loop_$1" "$1" "${1}800" --held-out "${1}300" --params 'pairs.0.rolling_friction=[0.05,1.5]' \
+    --candidates "$repo/tests/inputs/repose_fine_candidates.yaml" --budget 5 --budget-after 8 --try 2 --seeds "${CLI_LOOP_SEEDS:-1,2,3}" --jobs 2
   grep -E "^(residual|loop):|cosine|after its fit" "loop_$1.log" || true
 }
 loop drag
