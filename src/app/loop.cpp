@@ -121,6 +121,14 @@ ResidualStructure residual_structure(const std::vector<double>& r, const std::ve
   return s;
 }
 
+std::string structure_reasons(const std::vector<std::pair<std::string, ResidualStructure>>& st) {
+  std::string w;
+  for (std::size_t i = 0; i < st.size(); ++i)
+    if (st[i].second.structured)
+      w += (w.empty() ? "" : "; ") + (i == 0 ? std::string() : st[i].first + ": ") + st[i].second.reasons;
+  return w;
+}
+
 double replicate_sd_of_mean(const std::vector<std::vector<double>>& groups, std::size_t n, double y) {
   std::vector<double> var, mean, dof;
   for (const std::vector<double>& x : groups) {
@@ -678,7 +686,7 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     const auto st0 = structures(r0, p0);
     bool structured = false;
     for (const auto& [n, st] : st0) structured |= st.structured;
-    log << "residual: " << (structured ? "structured: " + st0[0].second.reasons : "random within the uncertainty: nothing missing")
+    log << "residual: " << (structured ? "structured: " + structure_reasons(st0) : "random within the uncertainty: nothing missing")
         << fmtv(" (chi^2 %.3g for %d dof)\n", st0[0].second.chi2, st0[0].second.dof);
 
     // 3-4. Passes: trace, add the best, and, while an effect was kept and the residual at the new fit is
@@ -766,7 +774,7 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
       P.structured = is_structured(M.st);
       const std::string tag = k == 1 ? "" : fmtv("p%d-", k);
       log << fmtv("== loop pass %d (model: %s): ", k, M.name.c_str())
-          << (P.structured ? "residual structured: " + M.st[0].second.reasons : std::string("residual random within the uncertainty"))
+          << (P.structured ? "residual structured: " + structure_reasons(M.st) : std::string("residual random within the uncertainty"))
           << fmtv(" (chi^2 %.3g for %d dof)\n", M.st[0].second.chi2, M.st[0].second.dof);
       // The candidates: those not kept, and compatible with the kept ones (the rest skipped, with why)
       std::vector<std::size_t> traced;
@@ -1233,7 +1241,7 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
     for (const Pass& P : passes) {
       md += fmtv("\n## Pass %d: from the model `%s`\n\n", P.k, P.from.name.c_str()) + "**" + P.conclusion + ".** ";
       md += fmtv("Residual at its fit: χ² %.4g for %d dof, ", P.from.st[0].second.chi2, P.from.st[0].second.dof) +
-            (P.structured ? "structured (" + P.from.st[0].second.reasons + ")" : std::string("random within the uncertainty")) +
+            (P.structured ? "structured (" + structure_reasons(P.from.st) + ")" : std::string("random within the uncertainty")) +
             fmtv(". Simulations in this pass: %d.\n", P.sims);
       if (!P.from.set.empty()) {
         md += "\nThe model's settings (the kept effects): ";

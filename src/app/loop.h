@@ -131,6 +131,10 @@ struct ResidualStructure {
 };
 ResidualStructure residual_structure(const std::vector<double>& r, const std::vector<double>& x,
                                      const std::vector<int>& branch, const std::vector<int>& group, int fitted);
+// Why a residual is structured: the reasons of each structured entry of (name, structure), the first
+// (all the fitted channels) unnamed, the others by their dataset ("two10: chi^2 ..."), joined by "; ".
+// All the channels together can be random while one dataset is not; "" when none is structured.
+std::string structure_reasons(const std::vector<std::pair<std::string, ResidualStructure>>& st);
 
 // How a signature s explains a residual r after both are projected off the columns of S (n x p,
 // column-major in `sensitivities`, one vector per declared parameter; empty: none).

@@ -93,6 +93,19 @@ TEST_CASE("residual structure: chi-square tail and the runs test", "[loop]") {
   CHECK(!st.structured);
 }
 
+TEST_CASE("structure reasons: a dataset structured while all the channels together are not is named", "[loop]") {
+  ResidualStructure all, a, b;
+  all.structured = false;  // all the fitted channels: random
+  a.structured = true, a.reasons = "chi^2 31 for 11 dof (p = 0.001)";
+  b.structured = false;
+  CHECK(structure_reasons({{"all fitted", all}, {"two10", a}, {"two", b}}) == "two10: chi^2 31 for 11 dof (p = 0.001)");
+  all.structured = true, all.reasons = "trend -1.2 (-4.2 se)";
+  CHECK(structure_reasons({{"all fitted", all}, {"two10", a}}) == "trend -1.2 (-4.2 se); two10: chi^2 31 for 11 dof (p = 0.001)");
+  a.structured = false;
+  all.structured = false;
+  CHECK(structure_reasons({{"all fitted", all}, {"two10", a}}).empty());
+}
+
 TEST_CASE("signature match: the missing effect is found through a parameter that mimics part of it", "[loop]") {
   // r = -2 s_true + 3 k (k: what the declared parameter does) + small noise: the projection off k
   // leaves -2 s_true's part orthogonal to k; the match gives strength 2 and cosine near 1. A signature
