@@ -199,7 +199,7 @@ PassChoice choose_effect(const std::vector<TriedFit>& tried, double bic_now, dou
     if (!std::isfinite(t.bic)) continue;
     const int q = static_cast<int>(k);
     if (best < 0 || t.bic < tried[best].bic) best = q;
-    const bool pays = t.bic < bic_now && (!have_held_out || t.held_out_chi2 < held_out_now);
+    const bool pays = !t.at_bound && t.bic < bic_now && (!have_held_out || t.held_out_chi2 < held_out_now);
     if (pays && (best_paying < 0 || t.bic < tried[best_paying].bic)) best_paying = q;
   }
   if (best < 0) {
@@ -219,7 +219,10 @@ PassChoice choose_effect(const std::vector<TriedFit>& tried, double bic_now, dou
   }
   c.chosen = best;
   const TriedFit& t = tried[best];
-  if (!(t.bic < bic_now)) c.why = fmtv("it does not pay for its parameters (BIC %.4g, not below %.4g)", t.bic, bic_now);
+  if (t.at_bound && t.bic < bic_now && (!have_held_out || t.held_out_chi2 < held_out_now))
+    c.why = fmtv("its own parameters end at the bounds of their ranges (BIC %.4g, below %.4g, from the refit of the "
+                 "model's parameters: the fit switched the effect off or needs a wider range)", t.bic, bic_now);
+  else if (!(t.bic < bic_now)) c.why = fmtv("it does not pay for its parameters (BIC %.4g, not below %.4g)", t.bic, bic_now);
   else c.why = fmtv("the held-out datasets do not improve (chi^2 %.4g, not below %.4g)", t.held_out_chi2, held_out_now);
   return c;
 }
@@ -347,6 +350,7 @@ std::vector<Candidate> load_candidates(const std::string& path, std::vector<std:
 struct CalResult {
   std::vector<CalibrationParameter> params;
   std::vector<double> theta, sd;
+  std::vector<bool> at_bound;    // per parameter: its fit at a bound of its range
   std::vector<double> noise_sd;  // per channel of the fitted datasets
   int runs = 0;
   json j;
@@ -360,6 +364,7 @@ CalResult read_calibration(const std::string& dir, const std::vector<std::string
   for (const auto& p : c.j.at("parameters")) {
     c.theta.push_back(p.at("value").get<double>());
     c.sd.push_back(p.at("sd").is_number() ? p.at("sd").get<double>() : kNaN);
+    c.at_bound.push_back(p.value("at_bound", false));
   }
   for (const auto& r : c.j.at("residuals")) c.noise_sd.push_back(r.at("simulation_noise_sd").get<double>());
   c.runs = c.j.at("simulations").at("runs").get<int>();
@@ -891,7 +896,14 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
           P.tried.push_back(std::move(t));
         }
         std::vector<TriedFit> tf;
-        for (const Tried& t : P.tried) tf.push_back({bic(t.chi2, t.p), t.ho});
+        for (const Tried& t : P.tried) {
+          // The candidate's own parameters are the last of its calibration's (its --params after the model's)
+          const std::size_t own = cands[t.cand].params.size();
+          bool at_bound = own > 0 && t.after.at_bound.size() >= own;
+          for (std::size_t q = t.after.at_bound.size() - std::min(own, t.after.at_bound.size()); at_bound && q < t.after.at_bound.size(); ++q)
+            at_bound = t.after.at_bound[q];
+          tf.push_back({bic(t.chi2, t.p), t.ho, at_bound});
+        }
         P.choice = choose_effect(tf, bic(M.chi2, M.p), M.ho, held);
         end = P.tried.empty() ? PassEnd::no_match : P.choice.kept ? PassEnd::kept : PassEnd::not_kept;
       } else if (P.structured) {

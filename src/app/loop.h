@@ -80,8 +80,14 @@ std::string incompatible_with_kept(const std::vector<std::string>& set,
 // BIC that the held-out data refuse is a fit to the fitted sets alone: measured on two effects hidden
 // in the small press, the bridges' fit had BIC 26.6 and held-out chi^2 3071 against 896 before, the
 // hysteretic contact's 57.8 and 15.7; the lowest-BIC-only rule kept neither.)
+// A candidate whose own parameters all end at a bound of their ranges (`at_bound`, from its
+// calibration) is not kept, whatever its BIC: the fit has switched the effect off (SJKR's cohesion
+// energy at 0) or pushed it out of its range, and what it gained is the refit of the model's own
+// parameters (measured: tools/loop/press_two_effects.sh with 40 kPa held out kept SJKR at 0 J/m^3 on
+// BIC 44.8 -> 42.0, its k1 and k2/k1 refitted on 30 design points against the model's 20).
 struct TriedFit {
   double bic = 0, held_out_chi2 = 0;
+  bool at_bound = false;
 };
 struct PassChoice {
   int chosen = -1;

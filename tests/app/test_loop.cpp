@@ -210,6 +210,16 @@ TEST_CASE("loop passes: kept is the lowest BIC of the candidates whose BIC and h
   CHECK(c.chosen == 0);
   CHECK(!c.kept);
   CHECK(c.why.find("BIC") != std::string::npos);
+  // A candidate whose own parameters ended at their bounds pays on neither count: SJKR at 0 J/m^3
+  // (press_two_effects.sh, 40 kPa held out: BIC 44.84 -> 41.97, held-out chi^2 71.2 -> 61.6, its
+  // gain the refit of k1 and k2/k1) is not kept; beside it, one within its range that pays is
+  c = choose_effect({{41.97, 61.55, true}}, 44.84, 71.18, true);
+  CHECK(c.chosen == 0);
+  CHECK(!c.kept);
+  CHECK(c.why.find("bounds of their ranges") != std::string::npos);
+  c = choose_effect({{41.97, 61.55, true}, {43.0, 30.0, false}}, 44.84, 71.18, true);
+  CHECK(c.chosen == 1);
+  CHECK(c.kept);
   // Nothing gave every channel, or nothing recalibrated
   CHECK(choose_effect({{nan, 1.0}}, 89.6, 115.0, true).chosen == -1);
   CHECK(!choose_effect({}, 89.6, 115.0, true).kept);

@@ -26,7 +26,11 @@
 # 0.07): one effect of two, 249 simulations, about 16 CPU minutes. With the refit search (the same day,
 # resumed): pass 2 recalibrated rolling resistance and the bridges anyway; the bridges' fit lowered BIC
 # 57.8 -> 19.2 (fitted chi^2 51.4 -> 6.5) but put V at its lower bound and raised the held-out chi^2
-# 15.7 -> 42.3: refused. 411 simulations, about 30 CPU minutes (docs/loop.md).
+# 15.7 -> 42.3: refused. 411 simulations, about 30 CPU minutes (docs/loop.md). With calibrate's default
+# budget (10 design points per parameter, no --budget-after since 2026-12-25; CLI_LOOP_TRY=2): the
+# hysteretic contact kept in pass 1 (BIC 211.4 -> 16.9, held-out chi^2 1104 -> 46.0), then the fitted
+# residual random (chi^2 10.6 for 22 dof): one effect of two, 417 simulations, 1548 s CPU; with
+# PRESS_TWO_HELD=40 the same first pass, and no second effect (docs/loop.md).
 # Usage: tools/loop/press_two_effects.sh build/src/tiledem .   (CLI_LOOP_KEEP=DIR: keep the folder)
 source "$(dirname "$0")/../../tests/scripts/lib/loop_setup.sh" || { echo "FAIL: cannot read the loop scripts' setup (run this script from its place in the repository)" >&2; exit 2; }
 
@@ -58,12 +62,16 @@ dataset two40 truth_two40 ", 'walls.1.motion.target_high_Pa=40000'" 2
 # Fitted: 20 and 40 kPa, held out 10 kPa (the bridges' share of a contact's force falls with the load,
 # the hysteretic contact's is the same at every load: two levels tell them apart); PRESS_TWO_ONE_LEVEL=1:
 # 20 kPa fitted, 40 kPa held out (docs/loop.md: the hysteretic contact alone then absorbs the bridges)
-if [ -n "${PRESS_TWO_ONE_LEVEL:-}" ]; then fit=(two); held=(--held-out two40); out=loop_two; else fit=(two two40); held=(--held-out two10); out=loop_two2; fi
+# PRESS_TWO_HELD=40: 10 and 20 kPa fitted, 40 kPa held out (the bridges show most at the low loads)
+if [ -n "${PRESS_TWO_ONE_LEVEL:-}" ]; then fit=(two); held=(--held-out two40); out=loop_two
+elif [ "${PRESS_TWO_HELD:-10}" = 40 ]; then fit=(two10 two); held=(--held-out two40); out=loop_two2h40
+else fit=(two two40); held=(--held-out two10); out=loop_two2; fi
 
-/usr/bin/time -f "%e s wall, %U s user" "$tiledem" loop "${fit[@]}" "${held[@]}" --params 'pairs.*.kn_N_m=log[1000,8000]' \
-  --candidates "$cands" --budget 5 --budget-after 12 --try "${CLI_LOOP_TRY:-1}" --seeds "${CLI_LOOP_SEEDS:-1,2,3}" --jobs 2 \
-  ${CLI_LOOP_MAX_EFFECTS:+--max-effects $CLI_LOOP_MAX_EFFECTS} --out $out > $out.log 2>&1 ||
-  { cat $out.log; fail "the loop failed"; }
+# The calibrations' budgets: calibrate's default, 10 design points per parameter fitted
+# (CLI_LOOP_BUDGET, CLI_LOOP_BUDGET_AFTER: a fixed number instead)
+run_loop $out "${fit[@]}" "${held[@]}" --params 'pairs.*.kn_N_m=log[1000,8000]' \
+  --candidates "$cands" ${CLI_LOOP_BUDGET:+--budget $CLI_LOOP_BUDGET} ${CLI_LOOP_BUDGET_AFTER:+--budget-after $CLI_LOOP_BUDGET_AFTER} --try "${CLI_LOOP_TRY:-1}" --seeds "${CLI_LOOP_SEEDS:-1,2,3}" --jobs 2 \
+  ${CLI_LOOP_MAX_EFFECTS:+--max-effects $CLI_LOOP_MAX_EFFECTS}
 grep -E "^(== loop pass|loop( pass [0-9]+)?:)|cosine|after its fit|skipped|s wall" $out.log || true
 python3 - $out/loop.json <<'PY'
 import json, sys
