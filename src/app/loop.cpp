@@ -898,10 +898,9 @@ int run_loop_command(const LoopOptions& opt, std::ostream& log) {
         std::vector<TriedFit> tf;
         for (const Tried& t : P.tried) {
           // The candidate's own parameters are the last of its calibration's (its --params after the model's)
+          const std::vector<bool>& b = t.after.at_bound;
           const std::size_t own = cands[t.cand].params.size();
-          bool at_bound = own > 0 && t.after.at_bound.size() >= own;
-          for (std::size_t q = t.after.at_bound.size() - std::min(own, t.after.at_bound.size()); at_bound && q < t.after.at_bound.size(); ++q)
-            at_bound = t.after.at_bound[q];
+          const bool at_bound = own > 0 && b.size() >= own && std::all_of(b.end() - own, b.end(), [](bool x) { return x; });
           tf.push_back({bic(t.chi2, t.p), t.ho, at_bound});
         }
         P.choice = choose_effect(tf, bic(M.chi2, M.p), M.ho, held);
